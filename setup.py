@@ -1,0 +1,39 @@
+"""ament_python package sss_canonical_ros (colcon build, or pip install -e . for development)."""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = "sss_canonical_ros"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test", "test.*", "benchmarks", "benchmarks.*"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/config", glob("config/*.yaml")),
+        ("share/" + package_name + "/launch", glob("launch/*.py")),
+    ],
+    # ROS itself (rclpy, message packages) comes from the ROS install, never from here.
+    install_requires=["setuptools", "numpy", "PyYAML"],
+    extras_require={
+        "bags": ["rosbags", "mcap", "mcap-ros2-support", "zstandard"],
+        "xtf": ["pyxtf"],
+        "eval": ["opencv-python-headless", "pillow"],
+    },
+    zip_safe=True,
+    maintainer="sss_canonical_ros maintainers",
+    maintainer_email="maintainers@sss-canonical.dev",
+    description="Sidescan sonar pings to a canonical representation, live (ROS 2) and offline.",
+    license="MIT",
+    tests_require=["pytest"],
+    python_requires=">=3.10",
+    entry_points={
+        "console_scripts": [
+            "sss_canonical_node = sss_canonical_ros.node:main",
+            "sss-canonical = sss_canonical_ros.cli:main",
+        ],
+    },
+)

@@ -1,0 +1,89 @@
+"""Beam pattern and Lambertian laws of SPEC section 1, written on direction cosines.
+
+Every function takes ``cos_theta = h / r`` and ``sin_theta = G(r) / r`` (incidence from the
+vertical) rather than angles: the depression angle is ``phi = 90deg - theta``, so
+``sin(phi) = cos_theta`` and ``cos(phi) = sin_theta``, and no arccos is needed per sample.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = [
+    "HALF_POWER_SINC_ARGUMENT",
+    "beam_k",
+    "beam_pattern",
+    "beam_pattern_at_depression",
+    "lambertian",
+]
+
+#: The x at which the one-way power sinc(x)^2 = (sin x / x)^2 falls to 1/2.
+HALF_POWER_SINC_ARGUMENT = 1.3915573782515098
+
+
+def _solve_half_power() -> float:
+    # Newton on f(x) = sin(x)/x - 1/sqrt(2); kept to document where the constant comes from.
+    x = 1.4
+    for _ in range(50):
+        f = math.sin(x) / x - math.sqrt(0.5)
+        df = (x * math.cos(x) - math.sin(x)) / (x * x)
+        x -= f / df
+    return x
+
+
+def beam_k(beam_width_deg: float) -> float:
+    """Array constant ``k`` whose one-way power is 1/2 at ``sin(beam_width / 2)``.
+
+    For a 60 degree beam ``k = 2.783``, the paper's 2.78.
+    """
+    return HALF_POWER_SINC_ARGUMENT / math.sin(math.radians(beam_width_deg) / 2.0)
+
+
+def _sinc(x: np.ndarray) -> np.ndarray:
+    """``sin(x) / x``, 1 at 0 (the B(x=0) = 1 of SPEC); ``x`` is consumed as scratch."""
+    zero = x == 0
+    out = np.sin(x)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out /= x
+    out[zero] = 1.0
+    return out
+
+
+def beam_pattern(
+    cos_theta: np.ndarray, sin_theta: np.ndarray, depression_deg: float, k: float
+) -> np.ndarray:
+    """Two-way beam pattern ``B(phi) = (sin x / x)^4``, ``x = k sin(phi - phi0)``.
+
+    ``sin(phi - phi0) = sin(phi) cos(phi0) - cos(phi) sin(phi0)`` with ``sin(phi) = cos_theta``
+    and ``cos(phi) = sin_theta``. Arrays of any matching shape; returns a new array.
+    """
+    phi0 = math.radians(depression_deg)
+    x = cos_theta * (k * math.cos(phi0))
+    x -= sin_theta * (k * math.sin(phi0))
+    b = _sinc(x)
+    b *= b
+    b *= b
+    return b
+
+
+def beam_pattern_at_depression(phi_deg: np.ndarray | float, depression_deg: float, k: float):
+    """``B`` at depression angles ``phi_deg`` (degrees); a convenience for plots and tests."""
+    phi = np.radians(np.asarray(phi_deg, dtype=np.float64))
+    b = beam_pattern(np.sin(phi).reshape(-1), np.cos(phi).reshape(-1), depression_deg, k)
+    return b.reshape(phi.shape) if phi.ndim else float(b[0])
+
+
+def lambertian(cos_theta: np.ndarray, sin_theta: np.ndarray, law: str) -> np.ndarray | float:
+    """Lambertian law ``L(theta)``: none -> 1, cos, cos2 -> cos^2, cot -> cos / sin."""
+    if law == "none":
+        return 1.0
+    if law == "cos":
+        return cos_theta
+    if law == "cos2":
+        return cos_theta * cos_theta
+    if law == "cot":
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return cos_theta / sin_theta
+    raise ValueError(f"lambertian_law must be one of none, cos, cos2, cot, got {law!r}")

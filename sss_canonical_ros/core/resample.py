@@ -1,0 +1,141 @@
+"""Slant -> ground resampling: the overlap-weighted bin means of SPEC section 1.
+
+A side's corrected intensity is a step function of ground range: value ``v_j`` on footprint
+``[a_j, a_j + len_j]``. Bin ``i``'s mean is the integral of that step function over the bin
+divided by the covered length: the partial footprints at the bin's two edges plus the whole
+footprints between them. The whole footprints are summed per bin with one ``np.add.reduceat``
+over all rows, so the work is O(n + m) per side with no Python loop, and, unlike a difference
+of running sums, a bin's sum never carries the round-off of other bins' values (the beam
+correction can amplify a sample near a null of the pattern by 1e15). The covered length is the
+same computation on the weights, done in the same call as one more row.
+
+Where the bin edges fall among the footprints depends only on the ping's altitude, so
+:class:`EdgeGeometry` is computed once per ping and shared by both sides.
+
+Shapes: ``N`` pings, ``S`` sides, ``n`` samples, ``m`` bins; per-ping geometry is
+``(N, 1, ...)`` and broadcasts over the sides.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["MIN_COVER_FRACTION", "EdgeGeometry", "bin_means", "range_sums"]
+
+#: A bin covered by less than this fraction of its width counts as uncovered. It is far below
+#: any physical footprint and only keeps round-off slivers (1e-16 m) from making a value.
+MIN_COVER_FRACTION = 1e-9
+
+
+def range_sums(padded: np.ndarray, j: np.ndarray) -> np.ndarray:
+    """Per bin, the sum of ``x[j_i + 1 : j_{i+1}]``: the footprints wholly inside the bin.
+
+    Args:
+        padded: ``(R, n + 1)`` values with a zero in the last column (so ``j + 1 = n`` is valid).
+        j: ``(R, m + 1)`` int, footprint index of each bin edge, non-decreasing along a row.
+
+    Returns:
+        ``(R, m)`` float64.
+    """
+    rows, width = padded.shape
+    m = j.shape[1] - 1
+    base = (np.arange(rows, dtype=np.intp) * width)[:, np.newaxis]
+    index = np.empty((rows, 2 * m), dtype=np.intp)
+    np.add(j[:, :-1], base + 1, out=index[:, 0::2])
+    np.add(j[:, 1:], base, out=index[:, 1::2])
+    # reduceat sums index[k]:index[k+1]; the odd slots (one footprint each) are dropped, and an
+    # empty range (next <= start) yields one element, masked out below by the count.
+    sums = np.add.reduceat(padded.reshape(-1), index.reshape(-1))[0::2].reshape(rows, m)
+    sums[j[:, 1:] - j[:, :-1] < 2] = 0.0
+    return sums
+
+
+@dataclass(frozen=True)
+class EdgeGeometry:
+    """Where the ``m + 1`` bin edges fall among the ``n`` footprints, for ``N`` pings.
+
+    ``footprint`` ``(N, 1, m + 1)`` is the index of the footprint holding each clipped edge;
+    ``offset`` how far into that footprint's covered part the edge lies, ``tail`` the rest of
+    it. ``same`` ``(N, 1, m)`` marks bins whose two edges lie in one footprint.
+    """
+
+    footprint: np.ndarray
+    offset: np.ndarray
+    tail: np.ndarray
+    same: np.ndarray
+
+    @classmethod
+    def locate(
+        cls,
+        foot_start: np.ndarray,
+        foot_length: np.ndarray,
+        edge_ground: np.ndarray,
+        footprint: np.ndarray,
+    ) -> EdgeGeometry:
+        """From ``(N, n)`` footprints and ``(N, m + 1)`` clipped edges and their footprint index.
+
+        An index off by one at a footprint boundary is harmless: the offset is clipped into it.
+        """
+        flat = footprint + (np.arange(footprint.shape[0]) * foot_start.shape[1])[:, np.newaxis]
+        length = foot_length.reshape(-1)[flat]
+        offset = edge_ground - foot_start.reshape(-1)[flat]
+        np.maximum(offset, 0.0, out=offset)
+        np.minimum(offset, length, out=offset)
+        tail = length - offset
+        same = footprint[:, 1:] == footprint[:, :-1]
+        return cls(footprint[:, None], offset[:, None], tail[:, None], same[:, None])
+
+
+def bin_means(
+    values: np.ndarray, weight: np.ndarray, edges: EdgeGeometry, bin_width: float
+) -> np.ndarray:
+    """Overlap-weighted mean of ``values`` in every bin.
+
+    Args:
+        values: ``(N, S, n)`` corrected intensity, finite everywhere (0 where it has no weight).
+        weight: ``(N, 1, n)`` (shared by the sides) or ``(N, S, n)`` covered length of each
+            footprint inside the valid interval, 0 for samples that carry no weight.
+        edges: where the bin edges fall (:meth:`EdgeGeometry.locate`).
+        bin_width: nominal bin width, m, for the coverage threshold.
+
+    Returns:
+        ``(N, S, m)`` float64 means, NaN where a bin has no cover.
+    """
+    n_pings, n_sides, n = values.shape
+    n_weights = weight.shape[1]
+    rows = n_sides + n_weights
+    # Rows 0..S-1: value x length; rows S..: length (the covered length is the same integral).
+    padded = np.empty((n_pings, rows, n + 1))
+    padded[..., n] = 0.0
+    np.multiply(values, weight, out=padded[:, :n_sides, :n])
+    padded[:, n_sides:, :n] = weight
+
+    j = edges.footprint  # (N, 1, m + 1)
+    whole = range_sums(
+        padded.reshape(-1, n + 1),
+        np.broadcast_to(j, (n_pings, rows, j.shape[-1])).reshape(n_pings * rows, -1),
+    ).reshape(n_pings, rows, -1)
+
+    # The step function's value at each edge's footprint: the intensity, or 1 where covered.
+    step = np.empty((n_pings, rows, j.shape[-1]))
+    flat = j + (np.arange(n_pings * n_sides).reshape(n_pings, n_sides, 1) * n)
+    step[:, :n_sides] = values.reshape(-1)[flat]
+    flat_w = j + (np.arange(n_pings * n_weights).reshape(n_pings, n_weights, 1) * n)
+    step[:, n_sides:] = weight.reshape(-1)[flat_w] > 0
+
+    off, tail = edges.offset, edges.tail
+    lo, hi = step[..., :-1], step[..., 1:]
+    # Within one footprint the bin is a part of it; across footprints, two partial ends and
+    # the whole footprints between.
+    integral = np.where(
+        edges.same,
+        lo * (off[..., 1:] - off[..., :-1]),
+        whole + lo * tail[..., :-1] + hi * off[..., 1:],
+    )
+    total, cover = integral[:, :n_sides], integral[:, n_sides:]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        means = total / cover
+    means[~np.broadcast_to(cover > MIN_COVER_FRACTION * bin_width, means.shape)] = np.nan
+    return means

@@ -1,0 +1,372 @@
+"""The canonical transform: ``canonicalize()``, the streaming ``CanonicalTransform``, its stages.
+
+Shapes: a display row is ``(2n,)`` (port far..near, then starboard near..far); a batch is
+``(N, 2n)``. Internally each ping is split into ``(N, 2, n)`` sides running near to far, with
+side 0 port and side 1 starboard, which share one geometry (the ping's altitude).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from sss_canonical_ros.core.adaptive import ADAPTIVE, AngularResponse, fixed_part
+from sss_canonical_ros.core.config import CanonicalConfig
+from sss_canonical_ros.core.geometry import (
+    GroundGrid,
+    SlantGeometry,
+    make_ground_grid,
+)
+from sss_canonical_ros.core.intensity import beam_k, beam_pattern, lambertian
+from sss_canonical_ros.core.resample import EdgeGeometry, bin_means
+
+__all__ = [
+    "CanonicalTransform",
+    "Stages",
+    "canonicalize",
+    "display_to_sides",
+    "sides_to_display",
+]
+
+_ACCEPTED_KINDS = "uint8, uint16, float32 or float64 (any real integer or float type)"
+# Pings per chunk of a batch, so that intermediates stay in cache-sized blocks.
+_CHUNK_SAMPLES = 1 << 18
+
+
+@dataclass(frozen=True)
+class Stages:
+    """The transform's intermediate results for a batch, display order, float32.
+
+    ``beam_corrected`` and ``angle_corrected`` are in slant range ``(N, 2n)``, NaN for water-column
+    samples; ``canonical`` is the final ``(N, 2m)`` ground-range output.
+    """
+
+    beam_corrected: np.ndarray
+    angle_corrected: np.ndarray
+    canonical: np.ndarray
+
+
+@dataclass(frozen=True)
+class _Geometry:
+    """Per-ping geometry for a batch of altitudes: everything that does not depend on intensity.
+
+    Per-sample arrays are ``(N, 1, k1 - k0)`` over the worked window of samples, so they
+    broadcast over the two sides.
+    """
+
+    factor: np.ndarray  # 1 / (B L) (or 1 / L) where that is defined on the seafloor, else 0
+    weight: np.ndarray  # covered length of the footprint inside [g_min, g_max]; 0 if unusable
+    defined: np.ndarray  # bool: seafloor with a finite positive B L (the nadir zone included)
+    seafloor: np.ndarray  # bool: the sample centre lies beyond the altitude
+    beam: np.ndarray  # B(phi) (1 without beam correction)
+    edges: EdgeGeometry  # where the bin edges fall among the footprints
+
+
+def display_to_sides(rows: np.ndarray, dtype: np.dtype | None = None) -> np.ndarray:
+    """``(N, 2n)`` display rows -> ``(N, 2, n)`` sides near to far (port, starboard), a copy."""
+    n_pings, width = rows.shape
+    n = width // 2
+    sides = np.empty((n_pings, 2, n), dtype=dtype or rows.dtype)
+    sides[:, 0] = rows[:, n - 1 :: -1] if n else rows[:, :0]
+    sides[:, 1] = rows[:, n:]
+    return sides
+
+
+def sides_to_display(sides: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """``(N, 2, m)`` sides near to far -> ``(N, 2m)`` display rows (port reversed first)."""
+    n_pings, _, m = sides.shape
+    if out is None:
+        out = np.empty((n_pings, 2 * m), dtype=sides.dtype)
+    out[:, :m] = sides[:, 0, ::-1]
+    out[:, m:] = sides[:, 1]
+    return out
+
+
+def _as_pings(raw: object) -> tuple[np.ndarray, bool]:
+    arr = np.asarray(raw)
+    if arr.dtype.kind not in "uif":
+        raise ValueError(f"raw pings must be {_ACCEPTED_KINDS}, got dtype {arr.dtype}")
+    if arr.ndim not in (1, 2):
+        raise ValueError(
+            f"raw must be one display row (2n,) or a batch (N, 2n), got shape {arr.shape}"
+        )
+    single = arr.ndim == 1
+    rows = arr[np.newaxis] if single else arr
+    if rows.shape[0] == 0 or rows.shape[1] == 0:
+        raise ValueError(f"raw must hold at least one ping of 2n > 0 samples, got {arr.shape}")
+    if rows.shape[1] % 2:
+        raise ValueError(
+            f"a display row holds port then starboard, so its width must be even (2n), "
+            f"got {rows.shape[1]}"
+        )
+    return rows, single
+
+
+def _as_altitudes(altitude: object, n_pings: int) -> np.ndarray:
+    alt = np.asarray(altitude, dtype=np.float64) if not _is_bad_type(altitude) else None
+    if alt is None:
+        raise ValueError(f"altitude must be a number or an (N,) array, got {altitude!r}")
+    if alt.ndim == 0:
+        return np.full(n_pings, float(alt))
+    alt = alt.reshape(-1) if alt.ndim == 1 else alt
+    if alt.ndim != 1 or alt.shape[0] != n_pings:
+        raise ValueError(
+            f"altitude must be a scalar or one value per ping ({n_pings},), got shape {alt.shape}"
+        )
+    return alt
+
+
+def _is_bad_type(altitude: object) -> bool:
+    try:
+        kind = np.asarray(altitude).dtype.kind
+    except (TypeError, ValueError):
+        return True
+    return kind not in "uif"
+
+
+class CanonicalTransform:
+    """Streaming canonical transform: call it once per ping (or per batch).
+
+    The ground grid is fixed on the first call (``max_ground_range`` 0 takes ``r0 + n*dr`` of
+    that ping) and stays fixed. The slant layout per sample count and the geometry of the last
+    altitude are cached, so a run of pings at one altitude costs only the intensity work. Only
+    the samples whose footprints can reach the grid's valid part are worked on: the nadir zone
+    and slant ranges beyond the grid are skipped before any per-sample work.
+
+    >>> t = CanonicalTransform(CanonicalConfig(slant_resolution=0.03, ground_resolution=0.05))
+    >>> row = t(raw_row, altitude)          # (2n,) -> (2m,) float32
+    """
+
+    def __init__(self, config: CanonicalConfig, grid: GroundGrid | None = None) -> None:
+        if not isinstance(config, CanonicalConfig):
+            raise TypeError(f"config must be a CanonicalConfig, got {type(config).__name__}")
+        self._config = config
+        self._k = beam_k(config.beam_width_deg)
+        self._tan_nadir = math.tan(math.radians(config.nadir_angle_deg))
+        self._cos_nadir = math.cos(math.radians(config.nadir_angle_deg))
+        self._grid = grid
+        if grid is None and config.max_ground_range > 0:
+            self._grid = make_ground_grid(config.ground_resolution, config.max_ground_range)
+        self._grid_edges = self._grid.edges if self._grid is not None else None
+        self._slant: _SlantCache | None = None
+        self._cached_key: tuple[float, int, int] | None = None
+        self._cached_geometry: _Geometry | None = None
+        # The adaptive law's learnt angular response (core/adaptive.py), carried across pings.
+        self._adaptive = (
+            AngularResponse(int(config.adaptive_window), config.nadir_angle_deg)
+            if config.lambertian_law == ADAPTIVE else None
+        )
+
+    @property
+    def config(self) -> CanonicalConfig:
+        """The configuration this transform runs with."""
+        return self._config
+
+    @property
+    def grid(self) -> GroundGrid | None:
+        """The fixed ground grid, or None before the first ping when it is automatic."""
+        return self._grid
+
+    def grid_for(self, n_samples: int) -> GroundGrid:
+        """The grid, fixing it from ``n_samples`` per side if it is not fixed yet."""
+        if self._grid is None:
+            slant = SlantGeometry(
+                n_samples, self._config.slant_resolution, self._config.first_sample_range
+            )
+            self._grid = make_ground_grid(self._config.ground_resolution, slant.max_range)
+            self._grid_edges = self._grid.edges
+        return self._grid
+
+    def __call__(self, raw: object, altitude: object) -> np.ndarray:
+        """Canonical row(s), float32: ``(2n,) -> (2m,)`` or ``(N, 2n) -> (N, 2m)``."""
+        rows, single = _as_pings(raw)
+        alts = _as_altitudes(altitude, rows.shape[0])
+        out = self._run(rows, alts, stages=False)[0]
+        return out[0] if single else out
+
+    def stages(self, raw: object, altitude: object) -> Stages:
+        """All stages for a ping or batch (always batch-shaped, ``(N, ...)``)."""
+        rows, _ = _as_pings(raw)
+        alts = _as_altitudes(altitude, rows.shape[0])
+        canonical, beam, angle = self._run(rows, alts, stages=True)
+        return Stages(beam_corrected=beam, angle_corrected=angle, canonical=canonical)
+
+    # -- internals -------------------------------------------------------------------------
+
+    def _slant_for(self, n: int) -> _SlantCache:
+        if self._slant is None or self._slant.n_samples != n:
+            cfg = self._config
+            layout = SlantGeometry(n, cfg.slant_resolution, cfg.first_sample_range)
+            self._slant = _SlantCache(layout)
+            self._cached_key = None
+            self._cached_geometry = None
+        return self._slant
+
+    def _window(self, alts: np.ndarray, n: int) -> tuple[int, int]:
+        """Samples ``[k0, k1)`` that can reach the grid's valid part for every altitude given.
+
+        Below ``k0`` every footprint ends inside the nadir zone (``r <= h / cos(theta0)``);
+        from ``k1`` on every footprint starts beyond the grid. Both keep a one-sample margin.
+        """
+        good = alts[np.isfinite(alts) & (alts > 0)]
+        if good.size == 0:
+            return 0, n
+        cfg = self._config
+        dr, r0 = cfg.slant_resolution, cfg.first_sample_range
+        r_near = float(good.min()) / self._cos_nadir
+        k0 = max(0, math.floor((r_near - r0) / dr) - 1)
+        far = self._grid.max_ground_range
+        r_far = math.sqrt(far * far + float(good.max()) ** 2)
+        k1 = min(n, math.ceil((r_far - r0) / dr) + 2)
+        return (k0, k1) if k1 > k0 else (0, n)
+
+    def _run(
+        self, rows: np.ndarray, alts: np.ndarray, stages: bool
+    ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+        n_pings, width = rows.shape
+        n = width // 2
+        grid = self.grid_for(n)
+        slant = self._slant_for(n)
+        out = np.empty((n_pings, grid.width), dtype=np.float32)
+        beam = np.full((n_pings, width), np.nan, dtype=np.float32) if stages else None
+        angle = np.full((n_pings, width), np.nan, dtype=np.float32) if stages else None
+        chunk = max(1, _CHUNK_SAMPLES // width)
+        integer = rows.dtype.kind in "ui"
+        for lo in range(0, n_pings, chunk):
+            hi = min(lo + chunk, n_pings)
+            a = alts[lo:hi]
+            k0, k1 = (0, n) if stages else self._window(a, n)
+            sides = _window_sides(rows[lo:hi], k0, k1)
+            geo = self._geometry(a, slant, k0, k1)
+            corrected = self._corrected(sides, geo)
+            if self._adaptive is not None:
+                corrected = self._adaptive.normalise(
+                    corrected, a, slant.centres[k0:k1], grid.max_ground_range)
+            if integer or np.isfinite(corrected).all():
+                means = bin_means(corrected, geo.weight, geo.edges, grid.resolution)
+            else:
+                # Non-finite samples carry no weight: per-side weights for this chunk.
+                finite = np.isfinite(corrected)
+                means = bin_means(np.where(finite, corrected, 0.0), geo.weight * finite,
+                                  geo.edges, grid.resolution)
+            sides_to_display(means, out=out[lo:hi])
+            if stages:
+                good = (np.isfinite(a) & (a > 0))[:, None, None]
+                seafloor = good & geo.seafloor
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    by_beam = np.where(seafloor & (geo.beam > 0), sides / geo.beam, np.nan)
+                sides_to_display(by_beam, out=beam[lo:hi])
+                sides_to_display(np.where(good & geo.defined, corrected, np.nan),
+                                 out=angle[lo:hi])
+        return out, beam, angle
+
+    def _corrected(self, sides: np.ndarray, geo: _Geometry) -> np.ndarray:
+        """``(N, 2, n)`` slant-range intensity corrected for beam and incidence angle."""
+        return sides * geo.factor
+
+    def _geometry(self, alts: np.ndarray, slant: _SlantCache, k0: int, k1: int) -> _Geometry:
+        # One altitude repeated (a held altitude) is worth caching.
+        if alts.shape[0] == 1:
+            key = (float(alts[0]), k0, k1)
+            if self._cached_geometry is not None and self._cached_key == key:
+                return self._cached_geometry
+            geo = self._compute_geometry(alts, slant, k0, k1)
+            self._cached_key, self._cached_geometry = key, geo
+            return geo
+        return self._compute_geometry(alts, slant, k0, k1)
+
+    def _compute_geometry(
+        self, alts: np.ndarray, slant: _SlantCache, k0: int, k1: int
+    ) -> _Geometry:
+        """Geometry of samples ``[k0, k1)`` for ``(N,)`` altitudes (footprint indices local)."""
+        cfg = self._config
+        # Non-finite or non-positive altitude: an empty valid interval, so the row comes out NaN.
+        good = (np.isfinite(alts) & (alts > 0))[:, np.newaxis]
+        h = np.where(good, alts[:, np.newaxis], 1.0)  # (N, 1)
+        h2 = h * h
+
+        # Footprints clipped to the valid interval [g_min, g_max], g_max = G(r0 + n*dr).
+        g_hi = np.sqrt(np.maximum(slant.max_range2 - h2, 0.0))
+        g_lo = np.where(good, np.minimum(h * self._tan_nadir, g_hi), g_hi)
+        clipped = np.maximum(slant.edges2[k0 : k1 + 1] - h2, 0.0)
+        np.sqrt(clipped, out=clipped)  # G at every sample edge, (N, k1 - k0 + 1)
+        np.maximum(clipped, g_lo, out=clipped)
+        np.minimum(clipped, g_hi, out=clipped)
+        start = clipped[:, :-1]
+        length = clipped[:, 1:] - start
+
+        centres = slant.centres[k0:k1]
+        inv_centres = slant.inv_centres[k0:k1]
+        cos_t = h * inv_centres
+        sin_t = np.maximum(slant.centres2[k0:k1] - h2, 0.0)
+        np.sqrt(sin_t, out=sin_t)
+        sin_t *= inv_centres
+        seafloor = centres > h  # water column (r <= h) covers no seafloor
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            if cfg.beam_correction:
+                beam = beam_pattern(cos_t, sin_t, cfg.depression_deg, self._k)
+            else:
+                beam = np.ones_like(cos_t)
+            if cfg.lambertian_law == "none":
+                denom = beam
+            else:
+                denom = beam * lambertian(cos_t, sin_t, fixed_part(cfg.lambertian_law))
+            # A null of B or L cannot be divided out: such samples carry no weight.
+            defined = seafloor & (denom > 0)
+            factor = np.divide(1.0, denom, out=np.zeros_like(denom), where=defined)
+        weight = length * defined
+
+        # The footprint holding each bin edge, by inverting G: r = sqrt(g^2 + h^2).
+        edge_ground = np.minimum(np.maximum(self._grid_edges, g_lo), g_hi)  # (N, m + 1)
+        at = np.sqrt(edge_ground * edge_ground + h2)
+        at -= cfg.first_sample_range
+        at *= 1.0 / cfg.slant_resolution
+        # Truncation is floor here (at >= k0 >= 0); the index is counted from k0.
+        np.maximum(at, k0, out=at)
+        np.minimum(at, k1 - 1, out=at)
+        j = at.astype(np.intp)
+        j -= k0
+
+        return _Geometry(
+            factor=factor[:, None],
+            weight=weight[:, None],
+            defined=defined[:, None],
+            seafloor=seafloor[:, None],
+            beam=beam[:, None],
+            edges=EdgeGeometry.locate(start, length, edge_ground, j),
+        )
+
+
+class _SlantCache:
+    """Per-sample constants of one slant layout, computed once per sample count."""
+
+    def __init__(self, slant: SlantGeometry) -> None:
+        self.n_samples = slant.n_samples
+        self.centres = slant.centres
+        self.centres2 = self.centres * self.centres
+        self.inv_centres = 1.0 / self.centres
+        edges = slant.edges
+        self.edges2 = edges * edges
+        self.max_range2 = float(self.edges2[-1])
+
+
+def _window_sides(rows: np.ndarray, k0: int, k1: int) -> np.ndarray:
+    """``(N, 2n)`` display rows -> ``(N, 2, k1 - k0)`` float64 samples ``k0..k1-1`` near to far."""
+    n = rows.shape[1] // 2
+    sides = np.empty((rows.shape[0], 2, k1 - k0))
+    # Port sample j sits at display column n - 1 - j.
+    sides[:, 0] = rows[:, n - 1 - k0 : (n - 1 - k1 if k1 < n else None) : -1]
+    sides[:, 1] = rows[:, n + k0 : n + k1]
+    return sides
+
+
+def canonicalize(raw: object, altitude: object, config: CanonicalConfig) -> np.ndarray:
+    """Canonical representation of one display row ``(2n,)`` or a batch ``(N, 2n)``.
+
+    ``altitude`` is a scalar or ``(N,)`` (m above the seafloor). Returns float32 ``(2m,)`` or
+    ``(N, 2m)`` in display order, NaN where no data; a non-finite or non-positive altitude gives
+    an all-NaN row. With ``max_ground_range`` 0 the grid spans ``r0 + n*dr``.
+    """
+    return CanonicalTransform(config)(raw, altitude)

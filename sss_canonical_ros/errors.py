@@ -1,0 +1,41 @@
+"""Exceptions of sss_canonical_ros, each saying what was wrong with the input."""
+
+from __future__ import annotations
+
+__all__ = [
+    "BagError",
+    "ConfigError",
+    "EvaluationError",
+    "PingFormatError",
+    "SimulationError",
+    "SssCanonicalError",
+    "XtfError",
+]
+
+
+class SssCanonicalError(Exception):
+    """Base of every error this package raises on purpose."""
+
+
+class ConfigError(SssCanonicalError, ValueError):
+    """A transform or node parameter is out of its allowed range."""
+
+
+class PingFormatError(SssCanonicalError, ValueError):
+    """A ping message cannot be read as a sidescan ping (encoding, size, layout)."""
+
+
+class BagError(SssCanonicalError):
+    """A bag cannot be read or written: missing, truncated, corrupt, or an unknown topic."""
+
+
+class XtfError(SssCanonicalError):
+    """An XTF file cannot be read: not XTF, truncated or corrupt, or no sidescan channels."""
+
+
+class SimulationError(SssCanonicalError, ValueError):
+    """A survey simulation option is out of range, or its output folder is not usable."""
+
+
+class EvaluationError(SssCanonicalError, ValueError):
+    """Patch pairs cannot be read or compared: a bad file, shapes, or no pairs to compare."""
