@@ -32,39 +32,43 @@ MIN_COVER_FRACTION = 1e-9
 def range_sums(padded: np.ndarray, j: np.ndarray) -> np.ndarray:
     """Per bin, the sum of ``x[j_i + 1 : j_{i+1}]``: the footprints wholly inside the bin.
 
+    Where that range is empty (``j_{i+1} - j_i < 2``) the result is one element, not 0: the
+    caller masks those bins (:attr:`EdgeGeometry.no_whole`).
+
     Args:
-        padded: ``(R, n + 1)`` values with a zero in the last column (so ``j + 1 = n`` is valid).
-        j: ``(R, m + 1)`` int, footprint index of each bin edge, non-decreasing along a row.
+        padded: ``(N, R, n + 1)`` values with a zero in the last column (so ``j + 1 = n`` is
+            valid): ``R`` rows per ping sharing that ping's footprints.
+        j: ``(N, m + 1)`` int, footprint index of each bin edge, non-decreasing along a row.
 
     Returns:
-        ``(R, m)`` float64.
+        ``(N, R, m)`` float64.
     """
-    rows, width = padded.shape
+    n_pings, rows, width = padded.shape
     m = j.shape[1] - 1
-    base = (np.arange(rows, dtype=np.intp) * width)[:, np.newaxis]
-    index = np.empty((rows, 2 * m), dtype=np.intp)
-    np.add(j[:, :-1], base + 1, out=index[:, 0::2])
-    np.add(j[:, 1:], base, out=index[:, 1::2])
-    # reduceat sums index[k]:index[k+1]; the odd slots (one footprint each) are dropped, and an
-    # empty range (next <= start) yields one element, masked out below by the count.
-    sums = np.add.reduceat(padded.reshape(-1), index.reshape(-1))[0::2].reshape(rows, m)
-    sums[j[:, 1:] - j[:, :-1] < 2] = 0.0
-    return sums
+    base = (np.arange(n_pings * rows, dtype=np.intp) * width).reshape(n_pings, rows, 1)
+    index = np.empty((n_pings, rows, 2 * m), dtype=np.intp)
+    np.add(j[:, None, :-1], base + 1, out=index[..., 0::2])
+    np.add(j[:, None, 1:], base, out=index[..., 1::2])
+    # reduceat sums index[k]:index[k+1]; the odd slots (one footprint each) are dropped.
+    sums = np.add.reduceat(padded.reshape(-1), index.reshape(-1))
+    return sums[0::2].reshape(n_pings, rows, m)
 
 
 @dataclass(frozen=True)
 class EdgeGeometry:
     """Where the ``m + 1`` bin edges fall among the ``n`` footprints, for ``N`` pings.
 
-    ``footprint`` ``(N, 1, m + 1)`` is the index of the footprint holding each clipped edge;
-    ``offset`` how far into that footprint's covered part the edge lies, ``tail`` the rest of
-    it. ``same`` ``(N, 1, m)`` marks bins whose two edges lie in one footprint.
+    ``footprint`` ``(N, 1, m + 1)`` is the index of the footprint holding each clipped edge.
+    Per bin ``(N, 1, m)``: ``near_length`` is the covered length taken from the footprint at
+    the bin's near edge and ``far_length`` from the one at its far edge (0 when both edges lie
+    in one footprint, which ``near_length`` then holds whole); ``no_whole`` is True where no
+    footprint lies wholly inside the bin.
     """
 
     footprint: np.ndarray
-    offset: np.ndarray
-    tail: np.ndarray
-    same: np.ndarray
+    near_length: np.ndarray
+    far_length: np.ndarray
+    no_whole: np.ndarray
 
     @classmethod
     def locate(
@@ -83,9 +87,13 @@ class EdgeGeometry:
         offset = edge_ground - foot_start.reshape(-1)[flat]
         np.maximum(offset, 0.0, out=offset)
         np.minimum(offset, length, out=offset)
-        tail = length - offset
         same = footprint[:, 1:] == footprint[:, :-1]
-        return cls(footprint[:, None], offset[:, None], tail[:, None], same[:, None])
+        # One footprint: the part between the two offsets. Across: the near footprint's tail
+        # and the far footprint's head.
+        near = np.where(same, offset[:, 1:] - offset[:, :-1], length[:, :-1] - offset[:, :-1])
+        far = np.where(same, 0.0, offset[:, 1:])
+        no_whole = (footprint[:, 1:] - footprint[:, :-1]) < 2
+        return cls(footprint[:, None], near[:, None], far[:, None], no_whole[:, None])
 
 
 def bin_means(
@@ -113,10 +121,7 @@ def bin_means(
     padded[:, n_sides:, :n] = weight
 
     j = edges.footprint  # (N, 1, m + 1)
-    whole = range_sums(
-        padded.reshape(-1, n + 1),
-        np.broadcast_to(j, (n_pings, rows, j.shape[-1])).reshape(n_pings * rows, -1),
-    ).reshape(n_pings, rows, -1)
+    whole = range_sums(padded, j[:, 0])
 
     # The step function's value at each edge's footprint: the intensity, or 1 where covered.
     step = np.empty((n_pings, rows, j.shape[-1]))
@@ -125,17 +130,12 @@ def bin_means(
     flat_w = j + (np.arange(n_pings * n_weights).reshape(n_pings, n_weights, 1) * n)
     step[:, n_sides:] = weight.reshape(-1)[flat_w] > 0
 
-    off, tail = edges.offset, edges.tail
-    lo, hi = step[..., :-1], step[..., 1:]
-    # Within one footprint the bin is a part of it; across footprints, two partial ends and
-    # the whole footprints between.
-    integral = np.where(
-        edges.same,
-        lo * (off[..., 1:] - off[..., :-1]),
-        whole + lo * tail[..., :-1] + hi * off[..., 1:],
-    )
+    np.copyto(whole, 0.0, where=edges.no_whole)
+    integral = whole
+    integral += step[..., :-1] * edges.near_length
+    integral += step[..., 1:] * edges.far_length
     total, cover = integral[:, :n_sides], integral[:, n_sides:]
     with np.errstate(divide="ignore", invalid="ignore"):
         means = total / cover
-    means[~np.broadcast_to(cover > MIN_COVER_FRACTION * bin_width, means.shape)] = np.nan
+    np.copyto(means, np.nan, where=cover <= MIN_COVER_FRACTION * bin_width)
     return means

@@ -32,7 +32,7 @@ __all__ = [
 
 _ACCEPTED_KINDS = "uint8, uint16, float32 or float64 (any real integer or float type)"
 # Pings per chunk of a batch, so that intermediates stay in cache-sized blocks.
-_CHUNK_SAMPLES = 1 << 18
+_CHUNK_SAMPLES = 1 << 16
 
 
 @dataclass(frozen=True)
