@@ -29,6 +29,9 @@ EXIT_INTERRUPTED = 130
 COMMANDS: dict[str, tuple[str, str]] = {
     "replay": ("sss_canonical_ros.replay", "bag or XTF survey -> canonical bag, PNG, NPZ"),
     "import-xtf": ("sss_canonical_ros.xtf_import", "XTF sidescan file -> rosbag2 bag + parameters"),
+    "evenness": ("sss_canonical_ros.evenness", "flatness across incidence angle of every law"),
+    "map-keypoints": ("sss_canonical_ros.keypoints", "annotations raw <-> canonical columns"),
+    "sonar-altitude": ("sss_canonical_ros.sonar_altitude", "altitude from the seafloor return"),
     "simulate": ("sss_canonical_ros.sim.command", "simulated survey with ground truth"),
     "evaluate": ("sss_canonical_ros.evaluation.command", "patch-pair metrics, Tables I-III"),
     "figures": ("sss_canonical_ros.evaluation.figures_command", "Fig. 5 and patch-pair pictures"),

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import yaml
 
+from sss_canonical_ros.core.bottom import ALTITUDE_SOURCES
 from sss_canonical_ros.core.config import LAMBERTIAN_LAWS, CanonicalConfig
 from sss_canonical_ros.errors import ConfigError
 
@@ -85,7 +86,7 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
                   "Ground range covered per side, m; 0 takes the slant range of the first ping.",
                   0.0, 10000.0, transform=True),
     ParameterSpec("lambertian_law", str, "cos2",
-                  "Incidence-angle law divided out: none, cos, cos2 or cot.",
+                  "Incidence-angle law divided out: none, cos, cos2, cot or adaptive.",
                   choices=LAMBERTIAN_LAWS, transform=True),
     ParameterSpec("beam_correction", bool, True,
                   "Divide by the two-way beam pattern of a uniform line array.", transform=True),
@@ -97,11 +98,18 @@ PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec("nadir_angle_deg", float, 30.0,
                   "Incidence angle below which the seafloor is dropped (nadir zone), degrees.",
                   0.0, 89.9, transform=True),
+    ParameterSpec("adaptive_window", int, 50,
+                  "Pings the adaptive law (lambertian_law: adaptive) learns its angular "
+                  "response over.", 1, 100000, transform=True),
     ParameterSpec("altitude_type", str, "float32",
                   "Message type on the altitude topic: float32, float64 (std_msgs) or range "
                   "(sensor_msgs/Range).", choices=("float32", "float64", "range")),
     ParameterSpec("max_altitude_age", float, 1.0,
                   "How long the newest altitude may be held for later pings, s.", 0.0, 3600.0),
+    ParameterSpec("altitude_source", str, "topic",
+                  "Where a ping's altitude comes from: topic, sonar (its first seafloor "
+                  "return) or topic_then_sonar (the sonar's when the topic has none).",
+                  choices=ALTITUDE_SOURCES),
     ParameterSpec("input_layout", str, "row",
                   "row: one display row (height 1); rows: height 2, port then starboard, "
                   "each near to far.", choices=("row", "rows")),

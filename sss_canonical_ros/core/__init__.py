@@ -4,7 +4,17 @@ Everything else in the package (the node, the replayer, the importers and the ev
 tools) is an adapter around this module.
 """
 
-from sss_canonical_ros.core.config import LAMBERTIAN_LAWS, CanonicalConfig
+from sss_canonical_ros.core.adaptive import AngularResponse
+from sss_canonical_ros.core.bottom import (
+    ALTITUDE_SOURCES,
+    AltitudeChoice,
+    SonarAltitude,
+    SonarAltitudeEstimator,
+    first_return_ranges,
+    range_fields,
+    select_altitude,
+)
+from sss_canonical_ros.core.config import FIXED_LAWS, LAMBERTIAN_LAWS, CanonicalConfig
 from sss_canonical_ros.core.geometry import (
     GroundGrid,
     SlantGeometry,
@@ -17,6 +27,7 @@ from sss_canonical_ros.core.intensity import (
     beam_pattern_at_depression,
     lambertian,
 )
+from sss_canonical_ros.core.mapping import CanonicalPosition, PingMapping, RawPosition
 from sss_canonical_ros.core.transform import (
     CanonicalTransform,
     Stages,
@@ -26,19 +37,31 @@ from sss_canonical_ros.core.transform import (
 )
 
 __all__ = [
+    "ALTITUDE_SOURCES",
+    "FIXED_LAWS",
     "LAMBERTIAN_LAWS",
+    "AltitudeChoice",
+    "AngularResponse",
     "CanonicalConfig",
+    "CanonicalPosition",
     "CanonicalTransform",
     "GroundGrid",
+    "PingMapping",
+    "RawPosition",
     "SlantGeometry",
+    "SonarAltitude",
+    "SonarAltitudeEstimator",
     "Stages",
     "beam_k",
     "beam_pattern",
     "beam_pattern_at_depression",
     "canonicalize",
     "display_to_sides",
+    "first_return_ranges",
     "ground_range",
     "lambertian",
     "make_ground_grid",
+    "range_fields",
+    "select_altitude",
     "sides_to_display",
 ]

@@ -1,0 +1,66 @@
+"""Launch the ``sss_canonical`` node with its parameter file, a namespace and remappings.
+
+    ros2 launch sss_canonical_ros sss_canonical.launch.py namespace:=auv \
+        raw_topic:=sonar/sidescan altitude_topic:=/nav/altitude \
+        params_file:=/path/to/my_sonar.yaml
+
+Topics are relative, so ``namespace:=auv`` gives ``/auv/sss/raw`` etc.; the ``*_topic``
+arguments remap each one (relative names resolve inside the namespace).
+
+The parameter file is read here rather than handed to the node as ``--params-file``: its
+``sss_canonical:`` section would not match the node once it is in a namespace
+(``/auv/sss_canonical``). Reading it with the package's own loader also refuses a bad file at
+launch, with the reason.
+"""
+
+from launch.actions import DeclareLaunchArgument, OpaqueFunction
+from launch.launch_description import LaunchDescription
+from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
+from launch_ros.actions import Node
+from launch_ros.substitutions import FindPackageShare
+
+PACKAGE = "sss_canonical_ros"
+
+# (launch argument, the node's topic it remaps, description)
+TOPICS = (
+    ("raw_topic", "sss/raw", "sidescan pings in (sensor_msgs/Image)"),
+    ("altitude_topic", "altitude", "altitude in (Float32, Float64 or Range: altitude_type)"),
+    ("canonical_topic", "sss/canonical", "canonical pings out (32FC1 Image)"),
+    ("waterfall_topic", "sss/waterfall", "waterfall out (mono8 Image)"),
+)
+
+
+def generate_launch_description() -> LaunchDescription:
+    default_params = PathJoinSubstitution(
+        [FindPackageShare(PACKAGE), "config", "sss_canonical.yaml"]
+    )
+    arguments = [
+        DeclareLaunchArgument("namespace", default_value="",
+                              description="namespace of the node and its topics"),
+        DeclareLaunchArgument("params_file", default_value=default_params,
+                              description="ROS 2 parameter file (sss_canonical: ros__parameters)"),
+        DeclareLaunchArgument("log_level", default_value="info",
+                              description="debug, info, warn, error or fatal"),
+    ] + [
+        DeclareLaunchArgument(arg, default_value=topic, description=description)
+        for arg, topic, description in TOPICS
+    ]
+    return LaunchDescription([*arguments, OpaqueFunction(function=_sss_canonical_node)])
+
+
+def _sss_canonical_node(context) -> list[Node]:
+    from sss_canonical_ros.params import load_parameter_file, validate_parameters
+
+    values = load_parameter_file(LaunchConfiguration("params_file").perform(context))
+    validate_parameters({k: v for k, v in values.items() if k != "qos_overrides"})
+    return [Node(
+        package=PACKAGE,
+        executable="sss_canonical_node",
+        name="sss_canonical",
+        namespace=LaunchConfiguration("namespace"),
+        parameters=[values],  # by name, so they apply in any namespace
+        remappings=[(topic, LaunchConfiguration(arg)) for arg, topic, _ in TOPICS],
+        ros_arguments=["--log-level", LaunchConfiguration("log_level")],
+        output="screen",
+        emulate_tty=True,
+    )]

@@ -1,0 +1,153 @@
+"""``make demo``: the package's main jobs, end to end, on built-in simulated sample data.
+
+1. Simulates a three-line survey with ground truth (``sss-canonical simulate``'s code) into
+   ``OUT/sample``: MCAP bags with ``/sss/raw`` and ``/altitude``, the parameter file, patch pairs.
+2. Canonicalises line 0 with every law and writes raw and canonical waterfalls as PNGs.
+3. Starts the live node ``sss_canonical_node`` in its own process, plays line 0 into it over
+   DDS (loopback only), records what it publishes and writes the waterfall it published.
+4. Replays the line-0 bag offline (``sss-canonical replay``) into a canonical bag, PNG and NPZ.
+5. Scores the patch pairs (``sss-canonical evaluate``): raw against every law, as the paper does.
+
+Everything goes under ``OUT`` (default ``out/``), which the demo owns and rewrites each run.
+
+    python -m sss_canonical_ros.demo [--out out] [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import random
+import shutil
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+os.environ.setdefault("ROS_DOMAIN_ID", str(random.randint(1, 100)))
+
+__all__ = ["main"]
+
+_LAWS = ("none", "cos", "cos2", "cot", "adaptive")
+
+
+def _say(text: str) -> None:
+    print(text, flush=True)
+
+
+def _waterfalls(survey, out: Path) -> list[Path]:
+    from sss_canonical_ros.core import CanonicalTransform
+    from sss_canonical_ros.imaging import to_mono8, write_png
+    from sss_canonical_ros.sim import canonical_config
+
+    line = survey.lines[0]
+    raw = to_mono8(line.raw)
+    written = [write_png(out / "waterfall_raw.png", raw, overwrite=True)]
+    pictures = {}
+    for law in _LAWS:
+        config = canonical_config(survey.options, law)
+        pictures[law] = to_mono8(CanonicalTransform(config)(line.raw, line.altitudes))
+        written.append(
+            write_png(out / f"waterfall_canonical_{law}.png", pictures[law], overwrite=True)
+        )
+    written.append(write_png(out / "overview.png", _side_by_side(raw, pictures["cos2"]),
+                             overwrite=True))
+    return written
+
+
+def _side_by_side(*pictures: np.ndarray, gap: int = 16, width: int = 600) -> np.ndarray:
+    """Pictures scaled to ``width`` columns each (rows kept), side by side on white."""
+    from PIL import Image
+
+    scaled = [np.asarray(Image.fromarray(p).resize((width, p.shape[0]), Image.BOX))
+              for p in pictures]
+    rows = max(p.shape[0] for p in scaled)
+    out = np.full((rows, len(scaled) * (width + gap) - gap), 255, dtype=np.uint8)
+    for i, p in enumerate(scaled):
+        out[: p.shape[0], i * (width + gap) : i * (width + gap) + width] = p
+    return out
+
+
+def _cli(*argv: str) -> int:
+    from sss_canonical_ros.cli import main as cli_main
+
+    code = cli_main(list(argv))
+    if code:
+        raise SystemExit(f"demo: sss-canonical {argv[0]} failed with exit code {code}")
+    return code
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the demo; returns the exit code."""
+    from sss_canonical_ros.sim import SurveyOptions, simulate_survey, write_survey
+    from sss_canonical_ros.sim.writer import survey_parameters
+
+    ap = argparse.ArgumentParser(prog="python -m sss_canonical_ros.demo", description=__doc__)
+    ap.add_argument("--out", type=Path, default=Path("out"), help="output folder (rewritten)")
+    ap.add_argument("--quick", action="store_true", help="a smaller survey, for a smoke run")
+    ap.add_argument("--no-node", action="store_true", help="skip the live-node step")
+    args = ap.parse_args(argv)
+    out: Path = args.out
+    start = time.monotonic()
+    if out.exists():
+        shutil.rmtree(out)
+    out.mkdir(parents=True)
+
+    pings = 300 if args.quick else 800
+    options = SurveyOptions(lines=2 if args.quick else 3, pings=pings, samples=1024, seed=7)
+    _say(f"[1/5] simulating {options.lines} survey lines of {pings} pings, 2x{options.samples} "
+         f"samples, {options.slant_range:g} m range, seafloor law {options.law}")
+    survey = simulate_survey(options)
+    sample = out / "sample"
+    write_survey(survey, sample)
+    _say(f"      -> {sample} (bags/line_*, params.yaml, reflectivity map, ground truth, pairs/)")
+
+    _say("[2/5] canonical waterfalls of line 0, every law")
+    for path in _waterfalls(survey, out):
+        _say(f"      -> {path}")
+
+    if args.no_node:
+        _say("[3/5] live node: skipped (--no-node)")
+    else:
+        from sss_canonical_ros.live_demo import run_live_demo
+
+        line = survey.lines[0]
+        rate = 50.0
+        n_live = min(line.raw.shape[0], 400 if not args.quick else 200)
+        params = {k: v for k, v in survey_parameters(survey).items()
+                  if k in ("slant_resolution", "ground_resolution", "max_ground_range",
+                           "lambertian_law", "beam_width_deg", "depression_deg",
+                           "nadir_angle_deg")}
+        _say(f"[3/5] live node: {n_live} pings of line 0 at {rate:g} Hz over DDS (loopback, "
+             f"domain {os.environ['ROS_DOMAIN_ID']})")
+        live = run_live_demo(line.raw[:n_live], line.altitudes[:n_live], rate, params, out)
+        _say(f"      sent {live['pings_sent']}, canonical received {live['canonical_received']}, "
+             f"waterfalls {live['waterfalls_received']}, node exit code {live['exit_code']}")
+        _say(f"      latency ping stamp -> canonical received: p50 {live['latency_p50_ms']:.2f} "
+             f"ms, p99 {live['latency_p99_ms']:.2f} ms, max {live['latency_max_ms']:.2f} ms")
+        if live["png"]:
+            _say(f"      -> {live['png']}")
+        if live["exit_code"] != 0 or live["canonical_received"] < live["pings_sent"]:
+            raise SystemExit("demo: the live node lost pings or did not stop cleanly")
+
+    _say("[4/5] offline replay of the line-0 bag")
+    _cli("replay", str(sample / "bags" / "line_0"), "-o", str(out / "replay_line_0"),
+         "--params", str(sample / "params.yaml"), "--png", str(out / "replay_line_0.png"),
+         "--npz", str(out / "replay_line_0.npz"), "--waterfall", "--quiet")
+    data = np.load(out / "replay_line_0.npz")
+    _say(f"      -> {out / 'replay_line_0'} (bag: /sss/canonical, /sss/waterfall)")
+    _say(f"      -> {out / 'replay_line_0.png'}")
+    _say(f"      -> {out / 'replay_line_0.npz'} (canonical {data['canonical'].shape} float32, "
+         f"stamps, ground-range grid)")
+
+    _say("[5/5] patch-pair evaluation: raw against each law (the paper's Tables I-III)")
+    _cli("evaluate", str(sample / "pairs"), "--json", str(out / "evaluation.json"))
+    _say(f"      -> {out / 'evaluation.json'}")
+    _say(f"\ndemo done in {time.monotonic() - start:.0f} s; everything is under {out}/")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

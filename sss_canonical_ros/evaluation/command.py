@@ -1,0 +1,86 @@
+"""``sss-canonical evaluate DIR [--baseline RAW_DIR] [--json FILE]``: the paper's metrics.
+
+DIR is either a folder of patch pairs (``*.npz``), or a folder of such folders, one per method
+(as ``simulate`` writes under ``pairs/``): then every method is scored, ``raw`` (or
+``--baseline``) is the baseline, and ``--json`` holds ``{"methods": {name: <one-folder JSON>}}``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from sss_canonical_ros.core.config import LAMBERTIAN_LAWS
+from sss_canonical_ros.errors import EvaluationError
+from sss_canonical_ros.evaluation.descriptors import opencv_available
+from sss_canonical_ros.evaluation.report import Evaluation, evaluate_folder, format_tables
+
+__all__ = ["add_arguments", "method_folders", "run"]
+
+_ORDER = ("raw", *LAMBERTIAN_LAWS)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``evaluate``."""
+    parser.add_argument("folder", metavar="DIR",
+                        help="folder of patch pairs, or of one such folder per method")
+    parser.add_argument("--baseline", metavar="RAW_DIR",
+                        help="pairs to compare with, matched by file name (default: DIR/raw)")
+    parser.add_argument("--json", metavar="FILE", help="write the scores as JSON (new file)")
+    parser.add_argument("--overwrite", action="store_true", help="replace an existing --json file")
+    parser.add_argument("--no-descriptors", action="store_true", help="skip SIFT and ORB")
+
+
+def method_folders(folder: Path) -> list[tuple[str, Path]]:
+    """``(name, folder)`` of each method sub-folder holding pairs, raw first then the laws."""
+    subs = [p for p in folder.iterdir() if p.is_dir() and any(p.glob("*.npz"))]
+    rank = {name: i for i, name in enumerate(_ORDER)}
+    subs.sort(key=lambda p: (rank.get(p.name, len(rank)), p.name))
+    return [(p.name, p) for p in subs]
+
+
+def run(args: argparse.Namespace) -> int:
+    folder = Path(args.folder)
+    if not folder.is_dir():
+        raise EvaluationError(f"{folder} is not a folder")
+    json_path = Path(args.json) if args.json else None
+    if json_path is not None and json_path.exists() and not args.overwrite:
+        raise EvaluationError(f"{json_path} exists; refusing to overwrite it (use --overwrite)")
+    descriptors = not args.no_descriptors and opencv_available()
+    if not args.no_descriptors and not descriptors:
+        print("evaluate: OpenCV is not installed, SIFT and ORB are skipped "
+              "(pip install 'sss_canonical_ros[eval]')", file=sys.stderr)
+    single = any(folder.glob("*.npz"))
+    if single:
+        methods = [(folder.name, folder)]
+    else:
+        methods = method_folders(folder)
+        if not methods:
+            raise EvaluationError(f"{folder} holds no .npz patch pairs, nor folders of them")
+    base_path = Path(args.baseline) if args.baseline else None
+    if base_path is None and not single:
+        base_path = dict(methods).get("raw")
+    scored: list[tuple[str, Evaluation]] = []
+    baseline: tuple[str, Evaluation] | None = None
+    for name, path in methods:
+        ev = evaluate_folder(path, descriptors)
+        scored.append((name, ev))
+        if base_path is not None and path.resolve() == base_path.resolve():
+            baseline = (name, ev)
+    if base_path is not None and baseline is None:
+        baseline = (f"{base_path.name} (baseline)", evaluate_folder(base_path, descriptors))
+    others = [m for m in scored if baseline is None or m[1] is not baseline[1]]
+    print(format_tables(others, baseline))
+    if json_path is not None:
+        base_ev = baseline[1] if baseline else None
+        if single:
+            doc = scored[0][1].to_dict(base_ev)
+        else:
+            doc = {"methods": {
+                name: ev.to_dict(base_ev if base_ev is not None and ev is not base_ev else None)
+                for name, ev in scored
+            }}
+        json_path.write_text(json.dumps(doc, indent=1) + "\n")
+    return 0

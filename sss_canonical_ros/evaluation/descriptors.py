@@ -1,0 +1,107 @@
+"""SIFT and ORB matching at the annotated keypoints of a patch pair (OpenCV, optional).
+
+Each patch is scaled to 8 bits on its own (``imaging.to_mono8``: 2nd..98th percentile, NaN as
+0). Descriptors are computed at the annotated keypoints only (no detector), with keypoint size
+``KEYPOINT_SIZE`` px; ORB drops keypoints closer than its 31 px patch to the border, and those
+take no part. Matching: brute force (L2 for SIFT, Hamming for ORB), the two nearest
+neighbours in patch 2 of every descriptor of patch 1, kept when the nearest is closer than
+``RATIO`` (0.8, Lowe's ratio test) times the second. A kept match is correct when it joins a
+keypoint to its own annotated counterpart (same index).
+
+OpenCV comes with the ``eval`` extra (``pip install .[eval]``); without it
+:func:`opencv_available` is False and the evaluation skips these metrics.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from sss_canonical_ros.imaging import to_mono8
+
+__all__ = [
+    "DESCRIPTORS",
+    "KEYPOINT_SIZE",
+    "RATIO",
+    "MatchResult",
+    "match_keypoints",
+    "opencv_available",
+]
+
+DESCRIPTORS: tuple[str, ...] = ("sift", "orb")
+KEYPOINT_SIZE = 31.0
+RATIO = 0.8
+
+
+@dataclass(frozen=True)
+class MatchResult:
+    """Matches kept between the patches: ``pairs`` holds (index in 1, index in 2)."""
+
+    total: int
+    correct: int
+    pairs: tuple[tuple[int, int], ...]
+
+    @property
+    def accuracy(self) -> float:
+        """``correct / total``, NaN when nothing matched."""
+        return self.correct / self.total if self.total else math.nan
+
+
+def opencv_available() -> bool:
+    """Whether OpenCV (``cv2``) can be imported."""
+    try:
+        import cv2  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def _extractor(method: str):
+    import cv2
+
+    if method == "sift":
+        return cv2.SIFT_create(), cv2.NORM_L2
+    if method == "orb":
+        return cv2.ORB_create(), cv2.NORM_HAMMING
+    raise ValueError(f"descriptor must be one of {', '.join(DESCRIPTORS)}, got {method!r}")
+
+
+def _describe(extractor, image: np.ndarray, keypoints: np.ndarray):
+    import cv2
+
+    kps = [
+        cv2.KeyPoint(float(c), float(r), KEYPOINT_SIZE, -1, 0, 0, i)
+        for i, (r, c) in enumerate(keypoints)
+    ]
+    kept, desc = extractor.compute(to_mono8(image), kps)
+    ids = np.array([k.class_id for k in kept], dtype=np.intp)
+    return ids, desc
+
+
+def match_keypoints(
+    image1: np.ndarray,
+    image2: np.ndarray,
+    keypoints1: np.ndarray,
+    keypoints2: np.ndarray,
+    method: str,
+) -> MatchResult:
+    """Descriptors of ``method`` (sift, orb) at both keypoint sets, ratio-test matched."""
+    import cv2
+
+    extractor, norm = _extractor(method)
+    ids1, d1 = _describe(extractor, image1, keypoints1)
+    ids2, d2 = _describe(extractor, image2, keypoints2)
+    if d1 is None or d2 is None or len(ids1) == 0 or len(ids2) == 0:
+        return MatchResult(0, 0, ())
+    matcher = cv2.BFMatcher(norm)
+    kept = []
+    for cand in matcher.knnMatch(d1, d2, k=2):
+        if not cand:
+            continue
+        best = cand[0]
+        if len(cand) == 1 or best.distance < RATIO * cand[1].distance:
+            kept.append((int(ids1[best.queryIdx]), int(ids2[best.trainIdx])))
+    correct = sum(1 for a, b in kept if a == b)
+    return MatchResult(len(kept), correct, tuple(kept))

@@ -1,0 +1,188 @@
+"""Patch pairs: two equally sized windows of two sidescan images around one keypoint set.
+
+File format (one ``.npz`` per pair, ``numpy.savez``; speckled floats barely compress):
+
+- ``image1``, ``image2``: 2-D float arrays of equal shape ``(rows, cols)``, rows are pings and
+  columns are samples (raw) or bins (canonical) of ONE side, in display order; NaN = no data.
+- ``keypoints1``, ``keypoints2``: ``(K, 2)`` float arrays of ``(row, column)`` inside the patch
+  (pixel centres at integers, OpenCV's convention), matched by index: ``keypoints1[k]`` and
+  ``keypoints2[k]`` are the same point of the seafloor.
+
+Extraction follows the paper: each image is split into port and starboard first (a window never
+crosses the nadir, where pixel distances do not follow the seafloor), and both windows get the
+same size: the larger of the two keypoint bounding boxes plus ``margin`` on every side, centred
+on each image's own keypoints.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from sss_canonical_ros.errors import EvaluationError
+
+__all__ = [
+    "PairWindows",
+    "PatchPair",
+    "check_pair",
+    "extract_pair",
+    "load_pair",
+    "load_pairs",
+    "pair_windows",
+    "save_pair",
+]
+
+_KEYS = ("image1", "image2", "keypoints1", "keypoints2")
+
+
+@dataclass(frozen=True)
+class PatchPair:
+    """Two patches and their matched keypoints (see the module docstring)."""
+
+    image1: np.ndarray
+    image2: np.ndarray
+    keypoints1: np.ndarray
+    keypoints2: np.ndarray
+
+    def __post_init__(self) -> None:
+        check_pair(self.image1, self.image2, self.keypoints1, self.keypoints2, "patch pair")
+
+
+def check_pair(image1, image2, keypoints1, keypoints2, where: str) -> None:
+    """Raise EvaluationError saying how the four arrays of a pair are malformed."""
+    for name, image in (("image1", image1), ("image2", image2)):
+        if image.ndim != 2 or image.dtype.kind not in "uif" or 0 in image.shape:
+            raise EvaluationError(
+                f"{where}: {name} must be a non-empty 2-D real array, got {image.dtype} "
+                f"{image.shape}"
+            )
+    if image1.shape != image2.shape:
+        raise EvaluationError(
+            f"{where}: image1 {image1.shape} and image2 {image2.shape} must have one shape"
+        )
+    for name, kp in (("keypoints1", keypoints1), ("keypoints2", keypoints2)):
+        if kp.ndim != 2 or kp.shape[1] != 2 or kp.dtype.kind not in "uif":
+            raise EvaluationError(f"{where}: {name} must be (K, 2) (row, column), got {kp.shape}")
+    if keypoints1.shape != keypoints2.shape:
+        raise EvaluationError(
+            f"{where}: keypoints1 {keypoints1.shape} and keypoints2 {keypoints2.shape} must be "
+            f"matched by index (same K)"
+        )
+
+
+def save_pair(path: str | Path, pair: PatchPair, overwrite: bool = False) -> Path:
+    """Write ``pair`` as ``path`` (``.npz``); refuse an existing file unless ``overwrite``."""
+    path = Path(path)
+    if path.exists() and not overwrite:
+        raise EvaluationError(f"{path} exists; refusing to overwrite it")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("wb") as f:
+        np.savez(f, **{k: getattr(pair, k) for k in _KEYS})
+    return path
+
+
+def load_pair(path: str | Path) -> PatchPair:
+    """Read one pair file, checking the format."""
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            missing = [k for k in _KEYS if k not in data.files]
+            if missing:
+                raise EvaluationError(
+                    f"{path}: not a patch pair, missing {', '.join(missing)} (has "
+                    f"{', '.join(data.files) or 'nothing'})"
+                )
+            arrays = [np.asarray(data[k]) for k in _KEYS]
+    except (OSError, ValueError) as e:
+        raise EvaluationError(f"{path}: cannot read as .npz: {e}") from e
+    check_pair(*arrays, where=str(path))
+    return PatchPair(*arrays)
+
+
+def load_pairs(folder: str | Path) -> dict[str, PatchPair]:
+    """Every ``*.npz`` pair of ``folder``, by file stem, in name order."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise EvaluationError(f"{folder} is not a folder of patch pairs")
+    files = sorted(folder.glob("*.npz"))
+    if not files:
+        raise EvaluationError(f"{folder} holds no .npz patch pairs")
+    return {f.stem: load_pair(f) for f in files}
+
+
+def _window(center: float, size: int, lo: int, hi: int, what: str) -> int:
+    """Start of a ``size`` window centred on ``center`` and moved to fit in ``[lo, hi)``."""
+    if size > hi - lo:
+        raise EvaluationError(f"a {size}-pixel window does not fit the {hi - lo} {what}")
+    start = int(round(center - (size - 1) / 2.0))
+    return min(max(start, lo), hi - size)
+
+
+@dataclass(frozen=True)
+class PairWindows:
+    """Where a pair's two patches lie in their images: one ``shape``, two top-left corners."""
+
+    shape: tuple[int, int]
+    origin1: tuple[int, int]
+    origin2: tuple[int, int]
+
+
+def pair_windows(
+    keypoints1: np.ndarray,
+    keypoints2: np.ndarray,
+    pings1: int,
+    pings2: int,
+    sides1: tuple[int, int],
+    sides2: tuple[int, int],
+    margin: int = 40,
+) -> PairWindows:
+    """The windows :func:`extract_pair` cuts (arguments as there; ``pings`` = image rows)."""
+    kp1 = np.asarray(keypoints1, dtype=np.float64)
+    kp2 = np.asarray(keypoints2, dtype=np.float64)
+    for kp, (lo, hi), name in ((kp1, sides1, "keypoints1"), (kp2, sides2, "keypoints2")):
+        if kp.ndim != 2 or kp.shape[-1] != 2 or kp.shape[0] == 0:
+            raise EvaluationError(f"{name} must be a non-empty (K, 2) array, got {kp.shape}")
+        if kp[:, 1].min() < lo - 0.5 or kp[:, 1].max() > hi - 0.5:
+            raise EvaluationError(f"{name} leave their side's columns [{lo}, {hi})")
+    span = np.maximum(np.ptp(kp1, axis=0), np.ptp(kp2, axis=0))
+    rows, cols = (int(np.ceil(s)) + 1 + 2 * margin for s in span)
+    origins = []
+    for kp, pings, (lo, hi) in ((kp1, pings1, sides1), (kp2, pings2, sides2)):
+        centre = (kp.min(axis=0) + kp.max(axis=0)) / 2.0
+        origins.append((_window(centre[0], rows, 0, pings, "pings of the image"),
+                        _window(centre[1], cols, lo, hi, "columns of the side")))
+    return PairWindows((rows, cols), origins[0], origins[1])
+
+
+def extract_pair(
+    image1: np.ndarray,
+    image2: np.ndarray,
+    keypoints1: np.ndarray,
+    keypoints2: np.ndarray,
+    sides1: tuple[int, int],
+    sides2: tuple[int, int],
+    margin: int = 40,
+) -> PatchPair:
+    """Cut a pair out of two images around matched keypoints, one side of each image.
+
+    Args:
+        image1, image2: ``(pings, width)`` images (any width each).
+        keypoints1, keypoints2: ``(K, 2)`` ``(row, column)`` in the whole images.
+        sides1, sides2: the ``[first, end)`` columns of the side holding each keypoint set
+            (``(0, n)`` port or ``(n, 2n)`` starboard of a ``2n`` display row).
+        margin: pixels around the larger keypoint bounding box.
+    """
+    kp1 = np.asarray(keypoints1, dtype=np.float64)
+    kp2 = np.asarray(keypoints2, dtype=np.float64)
+    for name, image in (("image1", image1), ("image2", image2)):
+        if np.ndim(image) != 2:
+            raise EvaluationError(f"{name} must be a 2-D image, got shape {np.shape(image)}")
+    win = pair_windows(kp1, kp2, image1.shape[0], image2.shape[0], sides1, sides2, margin)
+    rows, cols = win.shape
+    patches = []
+    for image, kp, (r0, c0) in ((image1, kp1, win.origin1), (image2, kp2, win.origin2)):
+        patch = np.asarray(image[r0 : r0 + rows, c0 : c0 + cols], dtype=np.float32)
+        patches.append((patch, kp - np.array([r0, c0], dtype=np.float64)))
+    return PatchPair(patches[0][0], patches[1][0], patches[0][1], patches[1][1])

@@ -1,0 +1,306 @@
+"""Scores of a folder of patch pairs, the comparison with a baseline, JSON and the paper's tables.
+
+JSON of one folder (``sss-canonical evaluate DIR --json FILE``)::
+
+    {"pairs": [{"name", "correlation", "chi_square", "kl_divergence",
+                "sift": {"total", "correct", "accuracy"}, "orb": {...}}],
+     "summary": {"n_pairs", "correlation_mean", "chi_square_mean", "kl_divergence_mean",
+                 "sift_accuracy", "orb_accuracy"},
+     "comparison": {...}}          # only with a baseline
+
+NaN (an all-zero patch, no match at all) is written as null; without OpenCV ``sift`` and
+``orb`` are null. Summary accuracies pool the pairs: all correct matches over all matches.
+``comparison`` (pairs matched by file name) holds ``baseline`` (its folder), ``n_pairs`` and,
+per metric, ``proportion_improved`` (pairs better than their baseline pair: higher correlation
+or accuracy, lower distance) and ``average_improvement``, the paper's rho on the means over the
+matched pairs: ``(R' - R) / R`` for correlation and accuracy, ``(d - d') / d`` for distances.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from sss_canonical_ros.errors import EvaluationError
+from sss_canonical_ros.evaluation.descriptors import (
+    DESCRIPTORS,
+    MatchResult,
+    match_keypoints,
+    opencv_available,
+)
+from sss_canonical_ros.evaluation.metrics import (
+    chi_square,
+    correlation,
+    intensity_histograms,
+    kl_divergence,
+)
+from sss_canonical_ros.evaluation.pairs import PatchPair, load_pairs
+
+__all__ = [
+    "Evaluation",
+    "PairScores",
+    "compare",
+    "evaluate_folder",
+    "evaluate_pairs",
+    "format_tables",
+    "score_pair",
+]
+
+#: Higher is better for these; lower for the distances.
+_HIGHER = {"correlation": True, "chi_square": False, "kl_divergence": False}
+
+
+@dataclass(frozen=True)
+class PairScores:
+    """Every metric of one pair; ``sift``/``orb`` None when OpenCV is absent."""
+
+    name: str
+    correlation: float
+    chi_square: float
+    kl_divergence: float
+    sift: MatchResult | None = None
+    orb: MatchResult | None = None
+
+    def to_dict(self) -> dict:
+        out = {
+            "name": self.name,
+            "correlation": _finite(self.correlation),
+            "chi_square": _finite(self.chi_square),
+            "kl_divergence": _finite(self.kl_divergence),
+        }
+        for d in DESCRIPTORS:
+            m = getattr(self, d)
+            out[d] = None if m is None else {
+                "total": m.total, "correct": m.correct, "accuracy": _finite(m.accuracy)
+            }
+        return out
+
+
+def _finite(x: float) -> float | None:
+    return float(x) if x is not None and math.isfinite(x) else None
+
+
+def score_pair(name: str, pair: PatchPair, descriptors: bool = True) -> PairScores:
+    """Correlation, both histogram distances and (when asked) SIFT and ORB of one pair."""
+    h1, h2 = intensity_histograms(pair.image1, pair.image2)
+    matches = {}
+    if descriptors:
+        for d in DESCRIPTORS:
+            matches[d] = match_keypoints(
+                pair.image1, pair.image2, pair.keypoints1, pair.keypoints2, d
+            )
+    return PairScores(
+        name,
+        correlation(pair.image1, pair.image2),
+        chi_square(h1, h2),
+        kl_divergence(h1, h2),
+        **matches,
+    )
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """The scores of every pair of one folder (one method)."""
+
+    source: str
+    pairs: tuple[PairScores, ...]
+    descriptors: bool
+
+    def by_name(self) -> dict[str, PairScores]:
+        return {p.name: p for p in self.pairs}
+
+    def mean(self, metric: str) -> float:
+        values = np.array([getattr(p, metric) for p in self.pairs], dtype=np.float64)
+        values = values[np.isfinite(values)]
+        return float(values.mean()) if values.size else math.nan
+
+    def matches(self, descriptor: str) -> tuple[int, int]:
+        """``(total, correct)`` over every pair."""
+        results = [getattr(p, descriptor) for p in self.pairs]
+        return sum(r.total for r in results if r), sum(r.correct for r in results if r)
+
+    def accuracy(self, descriptor: str) -> float:
+        if not self.descriptors:
+            return math.nan
+        total, correct = self.matches(descriptor)
+        return correct / total if total else math.nan
+
+    def summary(self) -> dict:
+        return {
+            "n_pairs": len(self.pairs),
+            "correlation_mean": _finite(self.mean("correlation")),
+            "chi_square_mean": _finite(self.mean("chi_square")),
+            "kl_divergence_mean": _finite(self.mean("kl_divergence")),
+            "sift_accuracy": _finite(self.accuracy("sift")),
+            "orb_accuracy": _finite(self.accuracy("orb")),
+        }
+
+    def to_dict(self, baseline: Evaluation | None = None) -> dict:
+        out = {"pairs": [p.to_dict() for p in self.pairs], "summary": self.summary()}
+        if baseline is not None:
+            out["comparison"] = compare(self, baseline)
+        return out
+
+
+def evaluate_pairs(
+    source: str, pairs: dict[str, PatchPair], descriptors: bool | None = None
+) -> Evaluation:
+    """Score ``{name: pair}``; descriptors default to whether OpenCV is there."""
+    use = opencv_available() if descriptors is None else descriptors
+    if use and not opencv_available():
+        raise EvaluationError("SIFT/ORB need OpenCV: pip install 'sss_canonical_ros[eval]'")
+    return Evaluation(
+        source, tuple(score_pair(n, p, use) for n, p in pairs.items()), use
+    )
+
+
+def evaluate_folder(folder: str | Path, descriptors: bool | None = None) -> Evaluation:
+    """Score every ``*.npz`` pair of ``folder``."""
+    return evaluate_pairs(str(folder), load_pairs(folder), descriptors)
+
+
+def _accuracy_of(result: MatchResult | None) -> float:
+    return result.correct / result.total if result and result.total else 0.0
+
+
+def compare(evaluation: Evaluation, baseline: Evaluation) -> dict:
+    """The comparison object (module docstring), pairs matched by name."""
+    base = baseline.by_name()
+    names = [p.name for p in evaluation.pairs if p.name in base]
+    if not names:
+        raise EvaluationError(
+            f"no pair of {evaluation.source} has a namesake in the baseline {baseline.source}"
+        )
+    mine = evaluation.by_name()
+    out: dict = {"baseline": baseline.source, "n_pairs": len(names)}
+    for metric, higher in _HIGHER.items():
+        new = np.array([getattr(mine[n], metric) for n in names], dtype=np.float64)
+        old = np.array([getattr(base[n], metric) for n in names], dtype=np.float64)
+        ok = np.isfinite(new) & np.isfinite(old)
+        better = new[ok] > old[ok] if higher else new[ok] < old[ok]
+        m_new, m_old = (float(a[ok].mean()) if ok.any() else math.nan for a in (new, old))
+        rho = (m_new - m_old) / m_old if higher else (m_old - m_new) / m_old
+        out[metric] = {
+            "proportion_improved": _finite(float(better.mean()) if ok.any() else math.nan),
+            "average_improvement": _finite(rho if m_old else math.nan),
+        }
+    for d in DESCRIPTORS:
+        if not (evaluation.descriptors and baseline.descriptors):
+            out[d] = None
+            continue
+        new = np.array([_accuracy_of(getattr(mine[n], d)) for n in names])
+        old = np.array([_accuracy_of(getattr(base[n], d)) for n in names])
+        acc_new = _pooled([getattr(mine[n], d) for n in names])
+        acc_old = _pooled([getattr(base[n], d) for n in names])
+        out[d] = {
+            "proportion_improved": float(np.mean(new > old)),
+            "average_improvement": _finite((acc_new - acc_old) / acc_old if acc_old else math.nan),
+        }
+    return out
+
+
+def _pooled(results: Sequence[MatchResult | None]) -> float:
+    total = sum(r.total for r in results if r)
+    return sum(r.correct for r in results if r) / total if total else math.nan
+
+
+# -- tables ------------------------------------------------------------------------------
+
+
+def _pct(x: float | None) -> str:
+    return "-" if x is None or not math.isfinite(x) else f"{100 * x:.2f}%"
+
+
+def _num(x: float) -> str:
+    return "-" if not math.isfinite(x) else f"{x:.4f}"
+
+
+def _table(title: str, header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(header)]
+    line = "  ".join("-" * w for w in widths)
+    fmt = "  ".join(f"{{:<{w}}}" for w in widths)
+    body = [fmt.format(*r).rstrip() for r in rows]
+    return "\n".join([title, line, fmt.format(*header).rstrip(), line, *body, line])
+
+
+def _best(values: list[float], higher: bool) -> set[int]:
+    """Indices of the best value (all of them on a tie)."""
+    arr = np.array(values, dtype=np.float64)
+    if not np.isfinite(arr).any():
+        return set()
+    best = np.nanmax(arr) if higher else np.nanmin(arr)
+    return {i for i, v in enumerate(arr) if v == best}
+
+
+def format_tables(
+    methods: Sequence[tuple[str, Evaluation]], baseline: tuple[str, Evaluation] | None = None
+) -> str:
+    """Tables I-III of the paper for ``methods`` (name, scores); the best value marked ``*``.
+
+    The baseline comes first (the paper's "None" row, raw images); every other method gets
+    its proportion of improved pairs and its rho against it.
+    """
+    rows_all = ([baseline] if baseline else []) + [m for m in methods if m is not baseline]
+    comps = {
+        name: (compare(ev, baseline[1]) if baseline and ev is not baseline[1] else None)
+        for name, ev in rows_all
+    }
+
+    def mark(text: str, i: int, best: set[int]) -> str:
+        return text + " *" if i in best else text
+
+    # Table I: correlation
+    means = [ev.mean("correlation") for _, ev in rows_all]
+    best = _best(means, True)
+    rows = []
+    for i, (name, _ev) in enumerate(rows_all):
+        c = comps[name]
+        rows.append([
+            name,
+            _pct(c["correlation"]["proportion_improved"]) if c else "-",
+            mark(_num(means[i]), i, best),
+            _pct(c["correlation"]["average_improvement"]) if c else "-",
+        ])
+    out = [_table("TABLE I: correlation (higher is better)",
+                  ["Method", "Improved patches", "Average similarity", "Average improvement"],
+                  rows)]
+
+    # Table II: histogram distances
+    rows = []
+    for metric, label in (("chi_square", "Chi-square"), ("kl_divergence", "KL-divergence")):
+        means = [ev.mean(metric) for _, ev in rows_all]
+        best = _best(means, False)
+        for i, (name, _ev) in enumerate(rows_all):
+            c = comps[name]
+            rows.append([
+                label if i == 0 else "",
+                name,
+                _pct(c[metric]["proportion_improved"]) if c else "-",
+                mark(_num(means[i]), i, best),
+                _pct(c[metric]["average_improvement"]) if c else "-",
+            ])
+    out.append(_table("TABLE II: histogram distance (lower is better)",
+                      ["Distance metric", "Method", "Improved patches", "Average score",
+                       "Average decrease"], rows))
+
+    # Table III: descriptors
+    if all(ev.descriptors for _, ev in rows_all):
+        rows = []
+        for d in DESCRIPTORS:
+            accs = [ev.accuracy(d) for _, ev in rows_all]
+            best = _best(accs, True)
+            for i, (name, ev) in enumerate(rows_all):
+                total, correct = ev.matches(d)
+                rows.append([d.upper() if i == 0 else "", name, str(total), str(correct),
+                             mark(_pct(accs[i]), i, best)])
+        out.append(_table("TABLE III: descriptor matching at the annotated keypoints",
+                          ["Descriptors", "Method", "Total matches", "Correct matches",
+                           "Accuracy"], rows))
+    else:
+        out.append("TABLE III: skipped, SIFT and ORB were not computed (OpenCV is not "
+                   "installed: pip install 'sss_canonical_ros[eval]', or --no-descriptors)")
+    return "\n\n".join(out)

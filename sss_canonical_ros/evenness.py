@@ -1,0 +1,270 @@
+"""``sss-canonical evenness``: how evenly each Lambertian law flattens a survey across incidence.
+
+The metric (issue 6): stream the survey through the canonical transform once per law; bin every
+canonical bin of every ping by its incidence angle ``arctan(g / h)`` (ground range ``g`` of the
+bin centre, the ping's altitude ``h``) into 5 degree bins from ``nadir_angle_deg`` to 85
+degrees; take the mean of the canonical values in each angle bin; the evenness is the
+coefficient of variation (population standard deviation / mean) of those means. 0 is a
+perfectly flat waterfall; a law that darkens the near range and brightens the far range scores
+high. Pings without an altitude are skipped, as in replay.
+
+Output: a table on stdout (CV and the mean per angle bin relative to the law's overall mean),
+optionally ``--json`` (the same numbers) and ``--png`` (mean per angle bin for every law).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from sss_canonical_ros.core import CanonicalConfig, CanonicalTransform, GroundGrid
+from sss_canonical_ros.errors import SssCanonicalError
+from sss_canonical_ros.params import config_from_parameters, validate_parameters
+
+__all__ = [
+    "ANGLE_STEP_DEG",
+    "LAWS",
+    "MAX_ANGLE_DEG",
+    "AngleProfile",
+    "EvennessReport",
+    "add_arguments",
+    "measure_evenness",
+    "run",
+]
+
+#: The laws compared, in the order reported.
+LAWS: tuple[str, ...] = ("none", "cos", "cos2", "cot", "adaptive")
+ANGLE_STEP_DEG = 5.0
+MAX_ANGLE_DEG = 85.0
+_BATCH = 64
+
+
+class AngleProfile:
+    """Streaming mean of canonical values per incidence-angle bin.
+
+    Args:
+        grid: the canonical grid of the rows to be added.
+        low_deg, high_deg, step_deg: the angle bins ``[low + k*step, low + (k+1)*step)``
+            up to ``high_deg``.
+    """
+
+    def __init__(self, grid: GroundGrid, low_deg: float, high_deg: float = MAX_ANGLE_DEG,
+                 step_deg: float = ANGLE_STEP_DEG) -> None:
+        n_bins = max(1, math.ceil((high_deg - low_deg) / step_deg - 1e-9))
+        self.edges = low_deg + step_deg * np.arange(n_bins + 1)
+        self.edges[-1] = min(self.edges[-1], high_deg)
+        self._ground = np.abs(grid.display_offsets)  # (2m,)
+        self._sum = np.zeros(n_bins)
+        self._count = np.zeros(n_bins)
+
+    def add(self, canonical: np.ndarray, altitudes: np.ndarray) -> None:
+        """Add ``(N, 2m)`` canonical rows seen from ``(N,)`` altitudes (m)."""
+        h = np.asarray(altitudes, dtype=np.float64)[:, np.newaxis]
+        angle = np.degrees(np.arctan(self._ground[np.newaxis, :] / h))
+        k = np.searchsorted(self.edges, angle, side="right") - 1
+        use = np.isfinite(canonical) & (k >= 0) & (k < self._sum.size)
+        self._sum += np.bincount(k[use], weights=canonical[use], minlength=self._sum.size)
+        self._count += np.bincount(k[use], minlength=self._sum.size)
+
+    @property
+    def means(self) -> np.ndarray:
+        """``(bins,)`` mean per angle bin, NaN where a bin got nothing."""
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(self._count > 0, self._sum / self._count, np.nan)
+
+    @property
+    def coefficient_of_variation(self) -> float:
+        """Population std / mean of the angle-bin means that have data (NaN with none)."""
+        m = self.means
+        m = m[np.isfinite(m)]
+        return float(m.std() / m.mean()) if m.size and m.mean() != 0 else math.nan
+
+
+@dataclass
+class EvennessReport:
+    """The evenness of every law over one survey."""
+
+    source: str
+    pings_used: int = 0
+    skipped: dict[str, int] = field(default_factory=dict)
+    angle_edges_deg: list[float] = field(default_factory=list)
+    cv: dict[str, float] = field(default_factory=dict)
+    means: dict[str, list[float]] = field(default_factory=dict)
+    parameters: dict[str, object] = field(default_factory=dict)
+
+    def lines(self) -> list[str]:
+        """The table printed by the command."""
+        edges = self.angle_edges_deg
+        head = " ".join(f"{lo:>5.0f}" for lo in edges[:-1])
+        out = [
+            f"evenness of {self.source}: {self.pings_used} pings"
+            + (f", skipped {self.skipped}" if self.skipped else ""),
+            f"coefficient of variation of the mean per {ANGLE_STEP_DEG:g} deg incidence bin, "
+            f"{edges[0]:g} to {edges[-1]:g} deg (0 = flat)",
+            "mean per bin relative to the law's overall mean, by bin start (deg):",
+            f"{'law':<9} {'CV':>6}  {head}",
+        ]
+        for law, cv in self.cv.items():
+            m = np.asarray(self.means[law], dtype=float)
+            rel = m / np.nanmean(m) if np.isfinite(m).any() else m
+            cells = " ".join(f"{v:5.2f}" for v in rel)
+            out.append(f"{law:<9} {cv:6.3f}  {cells}")
+        return out
+
+    def as_dict(self) -> dict[str, object]:
+        """The numbers, JSON-ready (NaN written as null)."""
+        def clean(v: float) -> float | None:
+            return None if not math.isfinite(v) else float(v)
+        return {
+            "source": self.source, "pings_used": self.pings_used, "skipped": self.skipped,
+            "angle_edges_deg": self.angle_edges_deg,
+            "cv": {k: clean(v) for k, v in self.cv.items()},
+            "means": {k: [clean(x) for x in v] for k, v in self.means.items()},
+            "parameters": self.parameters,
+        }
+
+
+class _Law:
+    """One law's transforms (one per slant resolution) sharing one grid, and its profile."""
+
+    def __init__(self, config: CanonicalConfig) -> None:
+        self.config = config
+        self.transforms: dict[float, CanonicalTransform] = {}
+        self.profile: AngleProfile | None = None
+
+    def add(self, rows: np.ndarray, alts: np.ndarray, dr: float, grid: GroundGrid | None
+            ) -> GroundGrid:
+        t = self.transforms.get(dr)
+        if t is None:
+            t = CanonicalTransform(self.config.replace(slant_resolution=dr), grid=grid)
+            self.transforms[dr] = t
+        canonical = t(rows, alts)
+        if self.profile is None:
+            self.profile = AngleProfile(t.grid, self.config.nadir_angle_deg)
+        self.profile.add(canonical, alts)
+        return t.grid
+
+
+def measure_evenness(
+    source: str | Path,
+    params: Mapping[str, object] | None = None,
+    laws: Sequence[str] = LAWS,
+    ping_topic: str | None = None,
+    altitude_topic: str | None = None,
+) -> EvennessReport:
+    """The evenness of ``laws`` over the survey ``source`` (bag folder, ``.mcap`` or ``.xtf``).
+
+    ``params`` are node parameters; ``lambertian_law`` in them is ignored (every law in
+    ``laws`` is run). A ``slant_resolution`` given there wins over the input's own.
+    """
+    from sss_canonical_ros.survey import Survey
+
+    given = dict(params or {})
+    values = validate_parameters(given)
+    base = config_from_parameters(values)
+    fixed_dr = "slant_resolution" in given
+    runs = {law: _Law(base.replace(lambertian_law=law)) for law in laws}
+    report = EvennessReport(source=str(source), parameters={
+        k: v for k, v in values.items() if k in CanonicalConfig.field_names()
+        and k != "lambertian_law"})
+    grid: GroundGrid | None = None
+    batch: list = []
+
+    def flush() -> None:
+        nonlocal grid
+        if not batch:
+            return
+        dr = batch[0].slant_resolution
+        dr = base.slant_resolution if (fixed_dr or dr is None) else float(dr)
+        rows = np.stack([p.row for p in batch])
+        alts = np.array([p.altitude for p in batch], dtype=np.float64)
+        for run_ in runs.values():
+            grid = run_.add(rows, alts, dr, grid)
+        report.pings_used += len(batch)
+        batch.clear()
+
+    with Survey(source, ping_topic, altitude_topic, given) as survey:
+        report.source = survey.describe()
+        for ping in survey:
+            if not ping.ok:
+                report.skipped[ping.reason] = report.skipped.get(ping.reason, 0) + 1
+                continue
+            if batch and (ping.row.shape != batch[0].row.shape
+                          or ping.slant_resolution != batch[0].slant_resolution):
+                flush()
+            batch.append(ping)
+            if len(batch) >= _BATCH:
+                flush()
+        flush()
+    if report.pings_used == 0:
+        raise SssCanonicalError(f"{source}: no ping with an altitude, nothing to measure")
+    for law, run_ in runs.items():
+        report.cv[law] = run_.profile.coefficient_of_variation
+        report.means[law] = run_.profile.means.tolist()
+        report.angle_edges_deg = run_.profile.edges.tolist()
+    return report
+
+
+def evenness_picture(report: EvennessReport) -> np.ndarray:
+    """Mean per angle bin / overall mean, one line per law."""
+    from sss_canonical_ros.lineplot import PALETTE, Series, line_plot
+
+    edges = np.asarray(report.angle_edges_deg)
+    centres = 0.5 * (edges[:-1] + edges[1:])
+    series = []
+    for i, (law, m) in enumerate(report.means.items()):
+        m = np.asarray(m, dtype=float)
+        series.append(Series(f"{law} (CV {report.cv[law]:.2f})", centres, m / np.nanmean(m),
+                             PALETTE[i % len(PALETTE)]))
+    return line_plot(series, "Mean canonical intensity per incidence bin (1 = the law's mean)",
+                     "incidence angle (deg)", "relative mean")
+
+
+# -- the command line -------------------------------------------------------------------------
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``sss-canonical evenness``."""
+    parser.description = (
+        "Evenness of the canonical waterfall across incidence angle, for the laws none, cos, "
+        "cos2, cot and adaptive: the coefficient of variation of the mean per 5 deg incidence "
+        "bin from nadir_angle_deg to 85 deg (0 = flat). Exit codes: 0 ok, 1 bad input, "
+        "2 bad command line, 130 interrupted."
+    )
+    parser.add_argument("input", metavar="BAG_OR_XTF", type=Path,
+                        help="rosbag2 folder, .mcap or .xtf file (read only)")
+    parser.add_argument("--params", metavar="FILE.yaml", type=Path,
+                        help="the node's ROS parameter file (sss_canonical or /** section)")
+    parser.add_argument("-p", "--param", metavar="NAME:=VALUE", action="append", default=[],
+                        help="override one node parameter (repeatable)")
+    parser.add_argument("--ping-topic", metavar="TOPIC", help="ping topic (bags)")
+    parser.add_argument("--altitude-topic", metavar="TOPIC", help="altitude topic (bags)")
+    parser.add_argument("--json", metavar="FILE", type=Path, help="also write the numbers here")
+    parser.add_argument("--png", metavar="FILE", type=Path,
+                        help="also plot the mean per angle bin of every law")
+    parser.add_argument("--overwrite", action="store_true", help="replace existing outputs")
+
+
+def run(args: argparse.Namespace) -> int:
+    """``sss-canonical evenness``; returns the exit code."""
+    from sss_canonical_ros.imaging import write_png
+    from sss_canonical_ros.replay import resolve_parameters
+
+    for path in (args.json, args.png):
+        if path is not None and path.exists() and not args.overwrite:
+            raise SssCanonicalError(f"{path} exists; refusing to overwrite it (use --overwrite)")
+    given = resolve_parameters(args.params, args.param)
+    report = measure_evenness(args.input, given, ping_topic=args.ping_topic,
+                              altitude_topic=args.altitude_topic)
+    print("\n".join(report.lines()))
+    if args.json is not None:
+        args.json.write_text(json.dumps(report.as_dict(), indent=2) + "\n")
+    if args.png is not None:
+        write_png(args.png, evenness_picture(report), overwrite=args.overwrite)
+    return 0

@@ -1,0 +1,460 @@
+"""rosbag2 folders and bare ``.mcap`` files, read and written through rosbags.
+
+Reading: :func:`open_bag` opens a rosbag2 folder (sqlite3 or MCAP storage) or a bare ``.mcap``
+file with ``rosbags.highlevel.AnyReader``, which registers every message type from the
+definitions the bag carries (so ``smarc_msgs`` or ``marine_acoustic_msgs`` need no package);
+bags without definitions fall back to the ROS 2 Jazzy type store. An MCAP file whose index is
+missing (a recording that crashed, a copy cut short) is read instead as a stream of records
+(``mcap``'s StreamReader) up to where it ends; either way messages are decoded by the rosbags
+type store, one decoding path for all.
+
+Writing: :class:`BagWriter` makes a NEW rosbag2 folder with MCAP storage and zstd chunk
+compression. It refuses an existing path unless ``overwrite=True`` (and even then removes only a
+file or a folder that is empty or holds a rosbag2 ``metadata.yaml``). Leaving the ``with`` block
+by an exception still closes the bag, so what was written up to then stays a valid, readable bag.
+
+>>> from sss_canonical_ros.io.bags import BagWriter
+>>> from sss_canonical_ros.io.pings import canonical_image_fields
+>>> with BagWriter("out_bag", overwrite=False) as bag:
+...     bag.write_image("/sss/raw", log_time_ns, stamp_ns, "sss", fields)  # fields: a dict of
+...     # height, width, encoding, is_bigendian, step, data (io/pings.py helpers make them)
+...     bag.write_float32("/altitude", log_time_ns, 4.7)
+...     bag.write("/any", "std_msgs/msg/Float64", message, log_time_ns)  # any typestore message
+
+Signatures::
+
+    BagWriter(path, *, overwrite=False, extra_types=None)   # extra_types: {msgtype: .msg text}
+    BagWriter.write_image(topic, log_time_ns, stamp_ns, frame_id, fields) -> None
+    BagWriter.write_float32(topic, log_time_ns, value) -> None
+    BagWriter.write(topic, msgtype, message, log_time_ns) -> None
+    BagWriter.make(msgtype, **fields) -> message object of the writer's type store
+    BagWriter.count -> int (messages written)
+
+    with open_bag(path) as bag:             # BagError if it cannot be opened
+        bag.topics -> {topic: TopicInfo(topic, msgtype, count)}
+        bag.messages(topics) -> Iterator[BagMessage(topic, msgtype, log_time_ns, message, error)]
+"""
+
+from __future__ import annotations
+
+import functools
+import shutil
+from collections.abc import Iterable, Iterator, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from types import TracebackType
+
+import numpy as np
+
+from sss_canonical_ros.errors import BagError
+
+__all__ = [
+    "BagMessage",
+    "BagReader",
+    "BagWriter",
+    "ZSTD_LEVEL",
+    "TopicInfo",
+    "open_bag",
+]
+
+
+#: zstd level of the chunks BagWriter writes.
+ZSTD_LEVEL = 1
+
+
+def _zstd():
+    try:
+        from compression import zstd  # Python >= 3.14
+    except ImportError:
+        from backports import zstd  # what rosbags itself uses before 3.14
+    return zstd
+
+
+def _typestore(extra_types: Mapping[str, str] | None = None):
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    if extra_types:
+        types: dict = {}
+        for name, text in extra_types.items():
+            types.update(get_types_from_msg(text, name))
+        store.register(types)
+    return store
+
+
+# -- writing -------------------------------------------------------------------------------
+
+
+def _remove_for_overwrite(path: Path) -> None:
+    if path.is_dir() and not path.is_symlink():
+        entries = list(path.iterdir())
+        if entries and not (path / "metadata.yaml").is_file():
+            raise BagError(
+                f"{path} is a folder but not a rosbag2 bag; refusing to delete it for --overwrite"
+            )
+        shutil.rmtree(path)
+    else:
+        path.unlink()
+
+
+class BagWriter:
+    """A new rosbag2 folder, MCAP storage, zstd-compressed chunks; a context manager.
+
+    Args:
+        path: the folder to create (it must not exist unless ``overwrite``).
+        overwrite: replace an existing bag (or file) at ``path``.
+        extra_types: message types not in the ROS 2 Jazzy store, ``{msgtype: .msg text}``;
+            their definitions are written into the bag so any reader can decode them.
+    """
+
+    def __init__(
+        self,
+        path: str | Path,
+        *,
+        overwrite: bool = False,
+        extra_types: Mapping[str, str] | None = None,
+    ) -> None:
+        self.path = Path(path)
+        if self.path.exists() or self.path.is_symlink():
+            if not overwrite:
+                raise BagError(f"{self.path} exists; refusing to overwrite it (use --overwrite)")
+            _remove_for_overwrite(self.path)
+        self._store = _typestore(extra_types)
+        self._writer = None
+        self._connections: dict[tuple[str, str], object] = {}
+        self.count = 0
+
+    def __enter__(self) -> BagWriter:
+        self.open()
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        # Close (not abort) on errors too: the messages written so far stay a readable bag.
+        self.close()
+
+    def open(self) -> None:
+        """Create the folder and start the MCAP file."""
+        from rosbags.rosbag2 import StoragePlugin, Writer
+        from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
+        from rosbags.rosbag2.errors import WriterError
+
+        try:
+            writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+            writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+            writer.open()
+        except (WriterError, OSError) as e:
+            raise BagError(f"cannot create bag {self.path}: {e}") from e
+        storage = writer.storage
+        if getattr(storage, "compression", None) == "zstd" and hasattr(storage, "compressor"):
+            # rosbags compresses chunks at zstd's default level 3; level 1 is twice as fast on
+            # sonar rows for about 5 % more bytes, and replay is CPU-bound.
+            storage.compressor = functools.partial(_zstd().compress, level=ZSTD_LEVEL)
+        self._writer = writer
+
+    def close(self) -> None:
+        """Write the MCAP summary and ``metadata.yaml``; safe to call twice."""
+        writer, self._writer = self._writer, None
+        if writer is not None:
+            writer.close()
+
+    def make(self, msgtype: str, **fields: object) -> object:
+        """A message of ``msgtype`` from this writer's type store."""
+        return self._store.types[msgtype](**fields)
+
+    def _connection(self, topic: str, msgtype: str) -> object:
+        key = (topic, msgtype)
+        conn = self._connections.get(key)
+        if conn is None:
+            if self._writer is None:
+                raise BagError(f"bag {self.path} is not open")
+            if msgtype not in self._store.types:
+                raise BagError(f"message type {msgtype} is unknown; pass its definition")
+            conn = self._writer.add_connection(topic, msgtype, typestore=self._store)
+            self._connections[key] = conn
+        return conn
+
+    def write(self, topic: str, msgtype: str, message: object, log_time_ns: int) -> None:
+        """Serialise ``message`` (CDR) and write it on ``topic`` at ``log_time_ns``."""
+        conn = self._connection(topic, msgtype)
+        data = self._store.serialize_cdr(message, msgtype)
+        self._writer.write(conn, int(log_time_ns), data)
+        self.count += 1
+
+    def header(self, stamp_ns: int, frame_id: str) -> object:
+        """A ``std_msgs/msg/Header``."""
+        sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
+        stamp = self.make("builtin_interfaces/msg/Time", sec=sec, nanosec=nanosec)
+        return self.make("std_msgs/msg/Header", stamp=stamp, frame_id=frame_id)
+
+    def write_image(
+        self,
+        topic: str,
+        log_time_ns: int,
+        stamp_ns: int,
+        frame_id: str,
+        fields: Mapping[str, object],
+    ) -> None:
+        """A ``sensor_msgs/msg/Image`` from ``fields`` (height, width, encoding, is_bigendian,
+        step, data as bytes or a uint8 array) and a header at ``stamp_ns``."""
+        data = fields["data"]
+        data = (
+            data.view(np.uint8).reshape(-1)
+            if isinstance(data, np.ndarray)
+            else np.frombuffer(data, dtype=np.uint8)
+        )
+        msg = self.make(
+            "sensor_msgs/msg/Image",
+            header=self.header(stamp_ns, frame_id),
+            height=int(fields["height"]),
+            width=int(fields["width"]),
+            encoding=str(fields["encoding"]),
+            is_bigendian=int(bool(fields["is_bigendian"])),
+            step=int(fields["step"]),
+            data=data,
+        )
+        self.write(topic, "sensor_msgs/msg/Image", msg, log_time_ns)
+
+    def write_float32(self, topic: str, log_time_ns: int, value: float) -> None:
+        """A ``std_msgs/msg/Float32`` (headerless: readers stamp it with ``log_time_ns``)."""
+        msg = self.make("std_msgs/msg/Float32", data=float(value))
+        self.write(topic, "std_msgs/msg/Float32", msg, log_time_ns)
+
+
+# -- reading -------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class TopicInfo:
+    """One topic of a bag: its message type and how many messages it holds."""
+
+    topic: str
+    msgtype: str
+    count: int
+
+
+@dataclass(frozen=True)
+class BagMessage:
+    """One message read: ``message`` is the decoded object, or None when it would not decode
+    (``error`` then says why)."""
+
+    topic: str
+    msgtype: str
+    log_time_ns: int
+    message: object | None
+    error: str | None = None
+
+
+class BagReader:
+    """An open bag (use :func:`open_bag`): its topics and a stream of decoded messages.
+
+    ``recovered`` is None for an intact bag; for an MCAP file whose index (summary, footer)
+    is missing, as after a crash or a cut copy, it says so: the messages are then read in
+    file order up to where the file ends, and :meth:`messages` raises BagError there.
+    """
+
+    def __init__(self, path: Path, backend: _AnyBackend | _McapStreamBackend) -> None:
+        self.path = path
+        self._backend = backend
+        self.recovered = getattr(backend, "recovered", None)
+        self.read_count = 0  # messages read so far on the topics asked for
+
+    @property
+    def topics(self) -> dict[str, TopicInfo]:
+        """``{topic: TopicInfo}`` for every topic of the bag."""
+        return dict(self._backend.topics)
+
+    def describe(self) -> str:
+        """``/topic (type, N messages), ...`` for error messages."""
+        infos = self.topics.values()
+        return ", ".join(f"{t.topic} ({t.msgtype}, {t.count})" for t in infos) or "no topics"
+
+    def messages(self, topics: Iterable[str]) -> Iterator[BagMessage]:
+        """Messages on ``topics`` in log-time order, decoded one at a time (never all at once).
+
+        A message that will not decode is yielded with ``error`` set; a storage that fails (a
+        truncated or corrupt file) raises :class:`BagError` saying how many were read.
+        """
+        it = self._backend.raw_messages(set(topics))
+        deserialize = self._backend.deserialize
+        while True:
+            try:
+                topic, msgtype, log_time, raw = next(it)
+            except StopIteration:
+                return
+            except Exception as e:  # rosbags, sqlite3, mcap and zstd each have their own
+                why = _one_line(e)
+                if self.recovered:
+                    why = f"the file ends mid-record ({why}) and {self.recovered.split(';')[0]}"
+                raise BagError(
+                    f"{self.path} is truncated or corrupt after {self.read_count} messages: {why}"
+                ) from e
+            self.read_count += 1
+            try:
+                msg = deserialize(raw, msgtype)
+            except Exception as e:  # a corrupt payload: that message only
+                yield BagMessage(topic, msgtype, log_time, None, _one_line(e))
+                continue
+            yield BagMessage(topic, msgtype, log_time, msg)
+
+
+def _one_line(e: BaseException) -> str:
+    text = " ".join(str(e).split()) or type(e).__name__
+    return text if len(text) < 300 else text[:297] + "..."
+
+
+class _AnyBackend:
+    """An intact bag through rosbags' AnyReader (types from the bag's own definitions)."""
+
+    def __init__(self, path: Path) -> None:
+        from rosbags.highlevel import AnyReader
+
+        self._reader = AnyReader([path], default_typestore=_typestore())
+        self._reader.open()
+        self.topics: dict[str, TopicInfo] = {}
+        for conn in self._reader.connections:
+            prev = self.topics.get(conn.topic)
+            count = conn.msgcount + (prev.count if prev else 0)
+            self.topics[conn.topic] = TopicInfo(conn.topic, conn.msgtype, count)
+
+    def raw_messages(self, topics: set[str]) -> Iterator[tuple[str, str, int, bytes]]:
+        conns = [c for c in self._reader.connections if c.topic in topics]
+        if conns:
+            for conn, log_time, raw in self._reader.messages(connections=conns):
+                yield conn.topic, conn.msgtype, log_time, raw
+
+    def deserialize(self, raw: bytes, msgtype: str) -> object:
+        return self._reader.deserialize(raw, msgtype)
+
+    def close(self) -> None:
+        self._reader.close()
+
+
+class _McapStreamBackend:
+    """An MCAP file without its index, read as a stream of records up to where it ends.
+
+    A first pass collects the schemas, channels and message counts (the topics); the second
+    pass yields the messages. Types come from the schemas the file carries, as in AnyReader.
+    """
+
+    def __init__(self, files: list[Path], reason: str) -> None:
+        self.files = files
+        self.recovered = f"its index is missing ({reason}); read up to where it ends"
+        self._store = _typestore()
+        self._schemas: dict[tuple[int, int], str] = {}  # (file, schema id) -> msgtype
+        self._channels: dict[tuple[int, int], tuple[str, str]] = {}  # -> (topic, msgtype)
+        self.topics: dict[str, TopicInfo] = {}
+        counts: dict[str, int] = {}
+        types: dict = {}
+        try:
+            for key, record in self._records():
+                self._note(key, record, types, counts)
+        except Exception:  # the cut: the second pass reports it, after the messages before it
+            pass
+        if types:
+            self._store.register(types)
+        for topic, msgtype in {v for v in self._channels.values()}:
+            self.topics[topic] = TopicInfo(topic, msgtype, counts.get(topic, 0))
+
+    def _records(self) -> Iterator[tuple[int, object]]:
+        from mcap.stream_reader import StreamReader
+
+        for i, file in enumerate(self.files):
+            with open(file, "rb") as f:
+                for record in StreamReader(f, skip_magic=False, emit_chunks=False).records:
+                    yield i, record
+
+    def _note(self, i: int, record: object, types: dict, counts: dict[str, int]) -> None:
+        from mcap.records import Channel, Message, Schema
+        from rosbags.typesys import get_types_from_msg
+
+        if isinstance(record, Schema):
+            self._schemas[(i, record.id)] = record.name
+            if record.encoding == "ros2msg" and record.name not in self._store.types:
+                text = record.data.decode()
+                sep = "=" * 80 + "\n"
+                parts = text.split(sep)
+                types.update(get_types_from_msg(parts[0], record.name))
+                for part in parts[1:]:
+                    head, _, body = part.partition("\n")
+                    name = head.removeprefix("MSG: ").strip()
+                    if "/msg/" not in name:
+                        name = name.replace("/", "/msg/", 1)
+                    if name not in self._store.types:
+                        types.update(get_types_from_msg(body, name))
+        elif isinstance(record, Channel):
+            name = self._schemas.get((i, record.schema_id), "")
+            self._channels[(i, record.id)] = (record.topic, name)
+        elif isinstance(record, Message):
+            topic = self._channels.get((i, record.channel_id), ("", ""))[0]
+            counts[topic] = counts.get(topic, 0) + 1
+
+    def raw_messages(self, topics: set[str]) -> Iterator[tuple[str, str, int, bytes]]:
+        from mcap.records import Message
+
+        for i, record in self._records():
+            if isinstance(record, Message):
+                topic, msgtype = self._channels.get((i, record.channel_id), ("", ""))
+                if topic in topics:
+                    yield topic, msgtype, record.log_time, record.data
+
+    def deserialize(self, raw: bytes, msgtype: str) -> object:
+        return self._store.deserialize_cdr(raw, msgtype)
+
+    def close(self) -> None:
+        pass
+
+
+def _mcap_files(path: Path) -> list[Path]:
+    if path.is_file():
+        return [path] if path.suffix == ".mcap" else []
+    return sorted(path.glob("*.mcap"))
+
+
+class _OpenBag:
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self._backend = None
+
+    def __enter__(self) -> BagReader:
+        path = self.path
+        if not path.exists():
+            raise BagError(f"{path} does not exist")
+        if path.is_file() and path.suffix not in (".mcap", ".db3"):
+            raise BagError(f"{path} is neither a rosbag2 folder nor a .mcap file")
+        try:
+            self._backend = _AnyBackend(path)
+        except Exception as e:
+            files = _mcap_files(path)
+            if not files or not _is_mcap(files[0]):
+                raise BagError(f"cannot open bag {path}: {_one_line(e)}") from e
+            self._backend = _McapStreamBackend(files, _one_line(e))
+        return BagReader(path, self._backend)
+
+    def __exit__(self, *exc: object) -> None:
+        if self._backend is not None:
+            try:
+                self._backend.close()
+            except Exception:  # closing a corrupt file must not hide the first error
+                pass
+            self._backend = None
+
+
+def _is_mcap(path: Path) -> bool:
+    try:
+        with open(path, "rb") as f:
+            return f.read(8) == b"\x89MCAP0\r\n"
+    except OSError:
+        return False
+
+
+def open_bag(path: str | Path) -> _OpenBag:
+    """``with open_bag(path) as bag:``, a :class:`BagReader` for a rosbag2 folder or ``.mcap``.
+
+    Opens read-only; the input is never modified. BagError when it cannot be opened.
+    """
+    return _OpenBag(Path(path))

@@ -1,0 +1,265 @@
+"""``sss-canonical map-keypoints``: annotations (ping, column) between raw and canonical columns.
+
+The input CSV has a header row with at least ``ping`` and ``column``: ``ping`` is the 0-based
+index of the ping among the survey's pings (every ping message, in order, as the XTF ping
+number), ``column`` a display column (fractional allowed, pixel centres at integers) of the
+raw ping (``--to canonical``) or of its canonical row (``--to raw``). Each row is mapped with
+that ping's altitude (:class:`~sss_canonical_ros.core.PingMapping`), chosen by the
+``altitude_source`` parameter (``topic``, ``sonar`` or ``topic_then_sonar``) as the node does.
+
+The output CSV keeps every input column and row in order, replaces ``column`` by the mapped
+column and appends ``side`` (port / starboard), ``ground_range_m`` and ``slant_range_m``.
+A row that cannot be mapped (nadir zone, water column, beyond the range, a ping without
+altitude, or no such ping) gets empty cells there and is counted in the summary.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from sss_canonical_ros.core import PingMapping, SonarAltitudeEstimator, select_altitude
+from sss_canonical_ros.core.altitude import AltitudeLookup
+from sss_canonical_ros.errors import SssCanonicalError
+from sss_canonical_ros.params import config_from_parameters, validate_parameters
+
+__all__ = ["KeypointSummary", "PingGeometry", "add_arguments", "map_keypoints",
+           "ping_geometry", "run"]
+
+DIRECTIONS = ("canonical", "raw")
+
+
+@dataclass(frozen=True)
+class PingGeometry:
+    """Per ping of a survey: altitude (m, NaN without), samples per side, slant resolution."""
+
+    altitude: np.ndarray
+    n_samples: np.ndarray
+    slant_resolution: np.ndarray
+
+
+@dataclass(frozen=True)
+class KeypointSummary:
+    """What ``map-keypoints`` did."""
+
+    rows: int
+    mapped: int
+    unmapped: int
+
+    def line(self, direction: str, output: Path) -> str:
+        """The summary printed by the command."""
+        return (f"{self.rows} annotations to {direction} columns into {output}: {self.mapped} "
+                f"mapped, {self.unmapped} not (nadir zone, water column, beyond the range, no "
+                f"altitude or no such ping)")
+
+
+def ping_geometry(
+    source: str | Path,
+    params: Mapping[str, object],
+    ping_topic: str | None = None,
+    altitude_topic: str | None = None,
+) -> PingGeometry:
+    """One pass over the survey: every ping's altitude per ``altitude_source``, and layout."""
+    from sss_canonical_ros.survey import Survey
+
+    values = validate_parameters(params)
+    config = config_from_parameters(values)
+    source_name = str(values["altitude_source"])
+    fixed_dr = "slant_resolution" in params
+    sonars: dict[float, SonarAltitudeEstimator] = {}
+    alts, sizes, drs = [], [], []
+    with Survey(source, ping_topic, altitude_topic, params) as survey:
+        for p in survey:
+            known = p.slant_resolution is not None and not fixed_dr
+            dr = float(p.slant_resolution) if known else config.slant_resolution
+            if p.row.size == 0:  # a message that is no ping still takes its index
+                alts.append(math.nan)
+                sizes.append(0)
+                drs.append(dr)
+                continue
+            estimate = None
+            if source_name != "topic":
+                if dr not in sonars:
+                    sonars[dr] = SonarAltitudeEstimator(config.replace(slant_resolution=dr))
+                estimate = sonars[dr](p.row)
+            lookup = AltitudeLookup(p.altitude, p.reason, math.nan)
+            alts.append(select_altitude(source_name, lookup, estimate).altitude)
+            sizes.append(p.row.shape[0] // 2)
+            drs.append(dr)
+    return PingGeometry(np.array(alts, dtype=np.float64), np.array(sizes, dtype=np.intp),
+                        np.array(drs, dtype=np.float64))
+
+
+def map_keypoints(
+    source: str | Path,
+    input_csv: str | Path,
+    output_csv: str | Path,
+    to: str,
+    params: Mapping[str, object] | None = None,
+    ping_topic: str | None = None,
+    altitude_topic: str | None = None,
+    overwrite: bool = False,
+) -> KeypointSummary:
+    """Map the annotations of ``input_csv`` to ``to`` (canonical or raw) columns; see module."""
+    if to not in DIRECTIONS:
+        raise SssCanonicalError(f"--to must be canonical or raw, got {to!r}")
+    input_csv, output_csv = Path(input_csv), Path(output_csv)
+    if output_csv.exists() and not overwrite:
+        raise SssCanonicalError(f"{output_csv} exists; refusing to overwrite it (use --overwrite)")
+    if output_csv.resolve() == input_csv.resolve():
+        raise SssCanonicalError("the output CSV must not be the input CSV")
+    header, records, pings, columns = _read_annotations(input_csv)
+    given = dict(params or {})
+    config = config_from_parameters(validate_parameters(given))
+    geo = ping_geometry(source, given, ping_topic, altitude_topic)
+
+    n_total = geo.altitude.size
+    known = (pings >= 0) & (pings < n_total)
+    idx = np.where(known, pings, 0)
+    alt = np.where(known, geo.altitude[idx] if n_total else np.nan, np.nan)
+    mapped_col = np.full(pings.size, np.nan)
+    side = np.zeros(pings.size, dtype=np.int8)
+    ground = np.full(pings.size, np.nan)
+    slant = np.full(pings.size, np.nan)
+    # One mapping per layout (samples, resolution): usually one for the whole survey. The grid
+    # is the one the first ping fixes, as in the node and the replayer.
+    first = int(np.argmax(geo.n_samples > 0)) if (geo.n_samples > 0).any() else None
+    grid = None
+    if first is not None:
+        grid = PingMapping(config.replace(slant_resolution=float(geo.slant_resolution[first])),
+                           int(geo.n_samples[first])).grid
+    for n, dr in {(int(geo.n_samples[i]), float(geo.slant_resolution[i]))
+                  for i in np.unique(idx[known])}:
+        if n == 0:
+            continue
+        sel = known & (geo.n_samples[idx] == n) & (geo.slant_resolution[idx] == dr)
+        mapping = PingMapping(config.replace(slant_resolution=dr), n, grid)
+        if to == "canonical":
+            pos = mapping.raw_to_canonical(columns[sel], alt[sel])
+            mapped_col[sel], ground[sel], side[sel] = pos.column, pos.ground_range, pos.side
+            slant[sel] = np.where(np.isfinite(pos.ground_range),
+                                  np.hypot(pos.ground_range, alt[sel]), np.nan)
+        else:
+            raw = mapping.canonical_to_raw(columns[sel], alt[sel])
+            mapped_col[sel], slant[sel], side[sel] = raw.column, raw.slant_range, raw.side
+            ground[sel] = np.where(np.isfinite(raw.slant_range),
+                                   np.sqrt(np.maximum(raw.slant_range**2 - alt[sel]**2, 0.0)),
+                                   np.nan)
+    _write_annotations(output_csv, header, records, mapped_col, side, ground, slant)
+    ok = int(np.isfinite(mapped_col).sum())
+    return KeypointSummary(rows=int(pings.size), mapped=ok, unmapped=int(pings.size) - ok)
+
+
+def _read_annotations(path: Path) -> tuple[list[str], list[list[str]], np.ndarray, np.ndarray]:
+    try:
+        with path.open(newline="") as f:
+            rows = list(csv.reader(f))
+    except OSError as e:
+        raise SssCanonicalError(f"cannot read {path}: {e.strerror}") from e
+    if not rows:
+        raise SssCanonicalError(f"{path} is empty; it needs a header with ping and column")
+    header = [h.strip() for h in rows[0]]
+    missing = [c for c in ("ping", "column") if c not in header]
+    if missing:
+        raise SssCanonicalError(
+            f"{path}: the header has no {' and no '.join(missing)} column (found: "
+            f"{', '.join(header) or 'nothing'})"
+        )
+    ip, ic = header.index("ping"), header.index("column")
+    records, pings, cols = [], [], []
+    for line, row in enumerate(rows[1:], start=2):
+        if not any(cell.strip() for cell in row):
+            continue
+        if len(row) < len(header):
+            raise SssCanonicalError(f"{path} line {line}: {len(row)} cells, the header has "
+                                    f"{len(header)}")
+        try:
+            ping = float(row[ip])
+            # An empty column is an annotation without a position (as this command writes).
+            col = float(row[ic]) if row[ic].strip() else math.nan
+        except ValueError:
+            raise SssCanonicalError(
+                f"{path} line {line}: ping {row[ip]!r} and column {row[ic]!r} must be numbers"
+            ) from None
+        if not ping.is_integer():
+            raise SssCanonicalError(f"{path} line {line}: ping must be an integer, got {row[ip]}")
+        records.append(row)
+        pings.append(int(ping))
+        cols.append(col)
+    return header, records, np.array(pings, dtype=np.int64), np.array(cols, dtype=np.float64)
+
+
+def _write_annotations(path: Path, header: list[str], records: list[list[str]],
+                       column: np.ndarray, side: np.ndarray, ground: np.ndarray,
+                       slant: np.ndarray) -> None:
+    ic = header.index("column")
+
+    def cell(v: float) -> str:
+        return f"{v:.4f}" if math.isfinite(v) else ""
+
+    # The appended columns replace same-named input columns (a mapped file mapped back).
+    names = list(header)
+    slots = []
+    for extra in ("side", "ground_range_m", "slant_range_m"):
+        if extra not in names:
+            names.append(extra)
+        slots.append(names.index(extra))
+    tmp = path.with_name(path.name + ".partial")
+    with tmp.open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(names)
+        for i, row in enumerate(records):
+            out = list(row[: len(header)]) + [""] * (len(names) - len(header))
+            out[ic] = cell(column[i])
+            mapped = math.isfinite(column[i])
+            values = (("port", "starboard")[side[i]] if mapped else "", cell(ground[i]),
+                      cell(slant[i]))
+            for slot, value in zip(slots, values, strict=True):
+                out[slot] = value
+            w.writerow(out)
+    tmp.replace(path)  # never a half-written output under the final name
+
+
+# -- the command line -------------------------------------------------------------------------
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``sss-canonical map-keypoints``."""
+    parser.description = (
+        "Convert annotations (CSV with ping and column) between raw and canonical display "
+        "columns, with each ping's altitude. Exit codes: 0 ok, 1 bad input, 2 bad command "
+        "line, 130 interrupted."
+    )
+    parser.add_argument("input", metavar="BAG_OR_XTF", type=Path,
+                        help="the survey the annotations belong to (read only)")
+    parser.add_argument("--input", dest="input_csv", metavar="CSV", type=Path, required=True,
+                        help="annotations: header with ping and column, any other columns kept")
+    parser.add_argument("--output", dest="output_csv", metavar="CSV", type=Path, required=True,
+                        help="mapped annotations (refused if it exists)")
+    parser.add_argument("--to", choices=DIRECTIONS, required=True,
+                        help="canonical: input columns are raw; raw: input columns are canonical")
+    parser.add_argument("--params", metavar="FILE.yaml", type=Path,
+                        help="the node's ROS parameter file (sss_canonical or /** section)")
+    parser.add_argument("-p", "--param", metavar="NAME:=VALUE", action="append", default=[],
+                        help="override one node parameter (repeatable), e.g. "
+                             "altitude_source:=topic_then_sonar")
+    parser.add_argument("--ping-topic", metavar="TOPIC", help="ping topic (bags)")
+    parser.add_argument("--altitude-topic", metavar="TOPIC", help="altitude topic (bags)")
+    parser.add_argument("--overwrite", action="store_true", help="replace an existing output")
+
+
+def run(args: argparse.Namespace) -> int:
+    """``sss-canonical map-keypoints``; returns the exit code."""
+    from sss_canonical_ros.replay import resolve_parameters
+
+    given = resolve_parameters(args.params, args.param)
+    summary = map_keypoints(args.input, args.input_csv, args.output_csv, args.to, given,
+                            args.ping_topic, args.altitude_topic, args.overwrite)
+    print(summary.line(args.to, args.output_csv))
+    return 0

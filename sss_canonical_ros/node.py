@@ -1,0 +1,369 @@
+"""The ROS 2 node ``sss_canonical`` (SPEC section 3): a thin rclpy adapter around the core.
+
+Per ping: :func:`~sss_canonical_ros.io.pings.image_to_ping` reads the Image,
+:class:`~sss_canonical_ros.core.altitude.AltitudeBuffer` gives the altitude at its stamp,
+:class:`~sss_canonical_ros.core.CanonicalTransform` makes the canonical row, which is published
+with the input's header and pushed into the :class:`~sss_canonical_ros.waterfall.Waterfall`.
+
+Topics are relative (``sss/raw``, ``altitude`` in; ``sss/canonical``, ``sss/waterfall`` out),
+so namespaces and remappings apply; ``/diagnostics`` is absolute. Inputs use sensor-data QoS
+(best effort, 50 deep), outputs are reliable; both can be overridden with
+``qos_overrides.<topic>.<entity>.<policy>`` parameters at start.
+
+Threads: pings, altitudes, parameter changes and diagnostics run in the executor's one
+thread (a single-threaded executor: rclpy's multi-threaded one added ~50 ms stalls at 50 Hz),
+so a parameter change lands between two pings, never in the middle of one. The waterfall is
+drawn and published by a thread of its own, woken by a timer at ``waterfall_rate``: drawing a
+500 x 5000 picture takes 5-10 ms, which must not delay the pings behind it.
+
+Exit codes of :func:`main`: 0 after SIGINT/SIGTERM or ``rclpy`` shutdown, 1 when the start
+parameters are refused (the reason is logged).
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    SetParametersResult,
+)
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import (
+    DurabilityPolicy,
+    HistoryPolicy,
+    QoSProfile,
+    ReliabilityPolicy,
+    qos_profile_sensor_data,
+)
+from rclpy.qos_overriding_options import QoSOverridingOptions
+from sensor_msgs.msg import Image, Range
+from std_msgs.msg import Float32, Float64, Header
+
+from sss_canonical_ros.altitude_msgs import altitude_sample, stamp_seconds
+from sss_canonical_ros.core import CanonicalTransform
+from sss_canonical_ros.core.altitude import AltitudeBuffer, AltitudeLookup
+from sss_canonical_ros.errors import ConfigError, PingFormatError
+from sss_canonical_ros.io.pings import canonical_image_fields, image_to_ping, mono8_image_fields
+from sss_canonical_ros.params import (
+    NODE_NAME,
+    PARAMETERS,
+    ParameterSpec,
+    config_from_parameters,
+    validate_parameters,
+)
+from sss_canonical_ros.ping_stats import PingStats
+from sss_canonical_ros.waterfall import Waterfall
+
+__all__ = [
+    "ALTITUDE_MESSAGES",
+    "INPUT_QOS",
+    "OUTPUT_QOS",
+    "SssCanonicalNode",
+    "main",
+    "parameter_descriptor",
+]
+
+#: Message class on the ``altitude`` topic for each ``altitude_type``.
+ALTITUDE_MESSAGES: dict[str, type] = {"float32": Float32, "float64": Float64, "range": Range}
+
+#: Inputs: sensor-data QoS (best effort, volatile), but 50 deep instead of 5, so that a stall of
+#: the node's process (a busy CPU) up to 0.5 s at 100 Hz loses no ping.
+INPUT_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=50,
+    reliability=qos_profile_sensor_data.reliability,
+    durability=qos_profile_sensor_data.durability,
+)
+#: Outputs: reliable, volatile, the last 10 kept for a slow subscriber.
+OUTPUT_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=10,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+_LEVELS = {
+    "ok": DiagnosticStatus.OK, "warn": DiagnosticStatus.WARN, "error": DiagnosticStatus.ERROR
+}
+_TRANSFORM_FIELDS = tuple(p.name for p in PARAMETERS if p.transform)
+_NAMES = frozenset(p.name for p in PARAMETERS)
+DIAGNOSTICS_PERIOD = 1.0  # s
+
+
+def parameter_descriptor(spec: ParameterSpec) -> ParameterDescriptor:
+    """The ROS descriptor of one parameter: its description, range or choices; writable."""
+    description = spec.description
+    constraints = ""
+    descriptor = ParameterDescriptor(name=spec.name, read_only=False)
+    if spec.choices:
+        constraints = f"one of: {', '.join(spec.choices)}"
+        description = f"{description} ({constraints})"
+    if spec.low is not None and spec.high is not None:
+        constraints = f"in [{spec.low:g}, {spec.high:g}]"
+        if spec.type is float:
+            descriptor.floating_point_range = [
+                FloatingPointRange(from_value=float(spec.low), to_value=float(spec.high), step=0.0)
+            ]
+        elif spec.type is int:
+            descriptor.integer_range = [
+                IntegerRange(from_value=int(spec.low), to_value=int(spec.high), step=1)
+            ]
+    descriptor.description = description
+    descriptor.additional_constraints = constraints
+    return descriptor
+
+
+class SssCanonicalNode(Node):
+    """Sidescan pings in, canonical pings, a waterfall and diagnostics out.
+
+    Raises ConfigError (or rclpy's ParameterException) when the start parameters are refused.
+    """
+
+    def __init__(self, node_name: str = NODE_NAME, **kwargs: Any) -> None:
+        super().__init__(node_name, **kwargs)
+        try:
+            for spec in PARAMETERS:
+                self.declare_parameter(spec.name, spec.default, parameter_descriptor(spec))
+            self._params = validate_parameters(
+                {spec.name: self.get_parameter(spec.name).value for spec in PARAMETERS}
+            )
+        except (ConfigError, ParameterException):
+            self.destroy_node()
+            raise
+        self._transform = CanonicalTransform(config_from_parameters(self._params))
+        self._altitudes = AltitudeBuffer(max_age=float(self._params["max_altitude_age"]))
+        self._stats = PingStats()
+        self._pending: dict[str, object] | None = None
+        self._pending_lock = threading.Lock()
+        self._waterfall: Waterfall | None = None
+        self._waterfall_grid = None
+        self._last_header = Header()
+        self._published: tuple[Waterfall | None, int] = (None, 0)
+
+        self._canonical_pub = self.create_publisher(
+            Image, "sss/canonical", OUTPUT_QOS, qos_overriding_options=_overridable()
+        )
+        self._waterfall_pub = self.create_publisher(
+            Image, "sss/waterfall", OUTPUT_QOS, qos_overriding_options=_overridable()
+        )
+        self._diagnostics_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        # The altitude subscription is created first so that, when an altitude and a ping are
+        # both waiting, the altitude is taken first.
+        self._altitude_sub = self._subscribe_altitude()
+        self._ping_sub = self.create_subscription(
+            Image, "sss/raw", self._on_ping, INPUT_QOS,
+            qos_overriding_options=_overridable(),
+        )
+        self._diagnostics_timer = self.create_timer(DIAGNOSTICS_PERIOD, self._publish_diagnostics)
+        self._waterfall_wanted = threading.Event()
+        self._stopping = False
+        self._waterfall_thread = threading.Thread(
+            target=self._waterfall_loop, name="waterfall", daemon=True
+        )
+        self._waterfall_thread.start()
+        self._waterfall_timer = self.create_timer(
+            1.0 / float(self._params["waterfall_rate"]), self._waterfall_wanted.set
+        )
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.get_logger().info(
+            f"canonical transform ready: {self._ping_sub.topic_name} -> "
+            f"{self._canonical_pub.topic_name}, altitude {self._altitude_sub.topic_name} "
+            f"({self._params['altitude_type']})"
+        )
+
+    @property
+    def parameters(self) -> Mapping[str, object]:
+        """The configuration the node runs with now (changes wait for the next ping)."""
+        return dict(self._params)
+
+    # -- per ping ------------------------------------------------------------------------------
+
+    def _on_ping(self, msg: Image) -> None:
+        start = time.perf_counter()
+        self._apply_pending()
+        self._stats.count_in()
+        try:
+            raw = image_to_ping(msg, str(self._params["input_layout"]))
+        except PingFormatError as e:
+            self._skip("bad_message", str(e))
+            return
+        stamp = stamp_seconds(msg.header.stamp)
+        try:
+            canonical, lookup = self._process(raw, stamp)
+        except ValueError as e:  # a ping the transform cannot take; never a crash
+            self._skip("bad_message", str(e))
+            return
+        if canonical is None:
+            age = f", newest altitude {lookup.age:.3f} s old" if lookup.age > 0 else ""
+            self._skip(lookup.reason, f"ping at {stamp:.3f} s{age}")
+            return
+        self._canonical_pub.publish(Image(header=msg.header, **canonical_image_fields(canonical)))
+        self._push_waterfall(msg.header, canonical)
+        self._stats.count_out(time.perf_counter() - start, lookup.altitude, lookup.age)
+
+    def _process(self, raw: np.ndarray, stamp: float) -> tuple[np.ndarray | None, AltitudeLookup]:
+        """One ping ``(2n,)`` at ``stamp`` (s): its altitude, then its canonical row ``(2m,)``.
+
+        The row is None when the ping has no usable altitude (``lookup.reason`` says why).
+        """
+        lookup = self._altitudes.at(stamp)
+        if not lookup.ok:
+            return None, lookup
+        return self._transform(raw, lookup.altitude), lookup
+
+    def _skip(self, reason: str, detail: str) -> None:
+        self._stats.count_skip(reason, detail)
+        self.get_logger().warning(
+            f"ping skipped, {reason}: {detail}", throttle_duration_sec=5.0
+        )
+
+    def _on_altitude(self, msg: object) -> None:
+        arrival = self.get_clock().now().nanoseconds * 1e-9
+        stamp, altitude = altitude_sample(msg, str(self._params["altitude_type"]), arrival)
+        self._altitudes.add(stamp, altitude)
+        self._stats.count_altitude()
+
+    def _subscribe_altitude(self):
+        return self.create_subscription(
+            ALTITUDE_MESSAGES[str(self._params["altitude_type"])], "altitude",
+            self._on_altitude, INPUT_QOS, qos_overriding_options=_overridable(),
+        )
+
+    # -- waterfall -----------------------------------------------------------------------------
+
+    def _push_waterfall(self, header: Header, canonical: np.ndarray) -> None:
+        grid = self._transform.grid
+        waterfall = self._waterfall
+        if waterfall is None or grid != self._waterfall_grid or waterfall.width != canonical.size:
+            if waterfall is not None:
+                self.get_logger().info(
+                    f"canonical grid changed to {canonical.size} bins: waterfall restarted"
+                )
+            waterfall = Waterfall(int(self._params["waterfall_height"]), canonical.size)
+            self._waterfall, self._waterfall_grid = waterfall, grid
+        waterfall.push(canonical, tag=header)
+        self._last_header = header
+
+    def _waterfall_loop(self) -> None:
+        while True:
+            self._waterfall_wanted.wait()
+            self._waterfall_wanted.clear()
+            if self._stopping:
+                return
+            try:
+                self._publish_waterfall()
+            except Exception as e:  # the thread must outlive one bad picture
+                self.get_logger().error(f"waterfall not published: {e}",
+                                        throttle_duration_sec=5.0)
+
+    def destroy_node(self) -> None:
+        """Stop the waterfall thread, then destroy the node."""
+        if getattr(self, "_waterfall_thread", None) is not None:
+            self._stopping = True
+            self._waterfall_wanted.set()
+            self._waterfall_thread.join(timeout=5.0)
+            self._waterfall_thread = None
+        super().destroy_node()
+
+    def _publish_waterfall(self) -> None:
+        waterfall = self._waterfall
+        if waterfall is None or waterfall.version == 0:
+            return
+        if self._published == (waterfall, waterfall.version):
+            return  # nothing new since the last picture
+        picture = waterfall.picture()  # the header of its newest row comes with it
+        self._waterfall_pub.publish(Image(header=picture.tag, **mono8_image_fields(picture.rows)))
+        self._published = (waterfall, picture.version)
+
+    # -- diagnostics ---------------------------------------------------------------------------
+
+    def _publish_diagnostics(self) -> None:
+        self._apply_pending()  # also when no ping comes (e.g. a new altitude_type)
+        report = self._stats.report()
+        status = DiagnosticStatus(
+            level=_LEVELS[report.level],
+            name=f"{self.get_name()}: canonical transform",
+            message=report.message,
+            hardware_id=self._last_header.frame_id,
+            values=[KeyValue(key=k, value=v) for k, v in report.values.items()],
+        )
+        header = Header(stamp=self.get_clock().now().to_msg())
+        self._diagnostics_pub.publish(DiagnosticArray(header=header, status=[status]))
+
+    # -- parameters ----------------------------------------------------------------------------
+
+    def _on_set_parameters(self, changes: list[Parameter]) -> SetParametersResult:
+        ours = {p.name: p.value for p in changes if p.name in _NAMES}
+        if not ours:
+            return SetParametersResult(successful=True)
+        with self._pending_lock:
+            base = self._pending if self._pending is not None else self._params
+            try:
+                merged = validate_parameters({**base, **ours})
+            except ConfigError as e:
+                return SetParametersResult(successful=False, reason=str(e))
+            self._pending = merged
+        return SetParametersResult(successful=True)
+
+    def _apply_pending(self) -> None:
+        with self._pending_lock:
+            new, self._pending = self._pending, None
+        if new is None:
+            return
+        old, self._params = self._params, new
+        if any(old[name] != new[name] for name in _TRANSFORM_FIELDS):
+            # A new transform fixes its grid on the next ping; _push_waterfall restarts the
+            # waterfall if that grid differs.
+            self._transform = CanonicalTransform(config_from_parameters(new))
+        if new["max_altitude_age"] != old["max_altitude_age"]:
+            self._altitudes.max_age = float(new["max_altitude_age"])
+        if new["altitude_type"] != old["altitude_type"]:
+            self.destroy_subscription(self._altitude_sub)
+            self._altitudes.clear()  # samples of the old source must not mix with the new
+            self._altitude_sub = self._subscribe_altitude()
+        if new["waterfall_height"] != old["waterfall_height"] and self._waterfall is not None:
+            self._waterfall = self._waterfall.resized(int(new["waterfall_height"]))
+        if new["waterfall_rate"] != old["waterfall_rate"]:
+            self._waterfall_timer.timer_period_ns = int(1e9 / float(new["waterfall_rate"]))
+        changed = ", ".join(f"{k}={new[k]!r}" for k in new if new[k] != old[k])
+        self.get_logger().info(f"parameters applied: {changed}")
+
+
+def _overridable() -> QoSOverridingOptions:
+    return QoSOverridingOptions.with_default_policies()
+
+
+def main(args: list[str] | None = None) -> int:
+    """Run the node until SIGINT/SIGTERM; see the module docstring for exit codes."""
+    rclpy.init(args=args)
+    node: SssCanonicalNode | None = None
+    try:
+        node = SssCanonicalNode()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (ConfigError, ParameterException) as e:
+        rclpy.logging.get_logger(NODE_NAME).error(f"refusing to start: {e}")
+        return 1
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,101 @@
+"""Counters behind the node's ``/diagnostics``: pings in, out, skipped by reason, timing.
+
+No ROS import. Counts are totals since start; the status level judges the period since the
+previous report: ``error`` when pings came in but none got through, ``warn`` when some were
+skipped, ``ok`` otherwise (also when no ping came in: a silent sonar is not the node's fault).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+__all__ = ["SKIP_REASONS", "PingStats", "StatsReport"]
+
+#: Why a ping was not turned into a canonical row (the altitude reasons come from core.altitude).
+SKIP_REASONS: tuple[str, ...] = ("bad_message", "no_altitude", "stale_altitude", "invalid_altitude")
+
+
+@dataclass(frozen=True)
+class StatsReport:
+    """One diagnostics report: ``level`` (ok, warn, error), a one-line ``message``, key-values."""
+
+    level: str
+    message: str
+    values: dict[str, str]
+
+
+@dataclass
+class PingStats:
+    """Running counts of one node; :meth:`report` reads them and starts a new period."""
+
+    pings_in: int = 0
+    pings_out: int = 0
+    altitudes_in: int = 0
+    skipped: dict[str, int] = field(default_factory=lambda: dict.fromkeys(SKIP_REASONS, 0))
+    altitude_age: float = math.nan  # s, of the last ping that got an altitude
+    altitude: float = math.nan  # m, likewise
+    last_skip: str = ""  # why the last skipped ping was skipped, in words
+    _period_in: int = 0
+    _period_out: int = 0
+    _period_time_sum: float = 0.0
+    _period_time_max: float = 0.0
+
+    def count_in(self) -> None:
+        """One ping arrived."""
+        self.pings_in += 1
+        self._period_in += 1
+
+    def count_altitude(self) -> None:
+        """One altitude message arrived."""
+        self.altitudes_in += 1
+
+    def count_out(self, seconds: float, altitude: float, altitude_age: float) -> None:
+        """One canonical row published, after ``seconds`` of processing."""
+        self.pings_out += 1
+        self._period_out += 1
+        self._period_time_sum += seconds
+        self._period_time_max = max(self._period_time_max, seconds)
+        self.altitude, self.altitude_age = altitude, altitude_age
+
+    def count_skip(self, reason: str, detail: str = "") -> None:
+        """One ping skipped for ``reason`` (one of :data:`SKIP_REASONS`)."""
+        if reason not in self.skipped:
+            raise ValueError(
+                f"skip reason must be one of {', '.join(SKIP_REASONS)}, got {reason!r}"
+            )
+        self.skipped[reason] += 1
+        self.last_skip = f"{reason}: {detail}" if detail else reason
+
+    @property
+    def total_skipped(self) -> int:
+        """Pings skipped since start, any reason."""
+        return sum(self.skipped.values())
+
+    def report(self) -> StatsReport:
+        """The status of the period since the last report, with the totals; starts a new period."""
+        n_in, n_out = self._period_in, self._period_out
+        mean_ms = 1e3 * self._period_time_sum / n_out if n_out else math.nan
+        max_ms = 1e3 * self._period_time_max if n_out else math.nan
+        if n_in and not n_out:
+            level, message = "error", f"no ping got through ({self.last_skip})"
+        elif n_in > n_out:
+            level, message = "warn", f"skipped {n_in - n_out} of {n_in} pings ({self.last_skip})"
+        elif n_in:
+            level, message = "ok", f"{n_out} pings processed"
+        else:
+            level, message = "ok", "no pings received"
+        values = {
+            "pings_in": str(self.pings_in),
+            "pings_out": str(self.pings_out),
+            "altitudes_in": str(self.altitudes_in),
+            **{f"skipped_{reason}": str(count) for reason, count in self.skipped.items()},
+            "altitude_m": f"{self.altitude:.3f}",
+            "altitude_age_s": f"{self.altitude_age:.3f}",
+            "processing_time_ms_mean": f"{mean_ms:.3f}",
+            "processing_time_ms_max": f"{max_ms:.3f}",
+            "last_skip": self.last_skip,
+        }
+        self._period_in = self._period_out = 0
+        self._period_time_sum = self._period_time_max = 0.0
+        return StatsReport(level, message, values)

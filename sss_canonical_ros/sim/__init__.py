@@ -1,0 +1,48 @@
+"""A flat-seafloor sidescan survey simulator with known ground truth.
+
+A textured reflectivity map (several scales) with bright raised blocks that cast acoustic
+shadows is surveyed by parallel lines at different across-track offsets and altitudes, so one
+patch of seafloor is seen near nadir from one line and at far range from another. The forward
+model is the paper's, through the core's own beam pattern and Lambertian law: reflectivity x
+beam pattern x law x speckle, integrated over each slant sample's ground footprint, quantised
+to the raw encoding. Deterministic for a seed.
+
+>>> from sss_canonical_ros.sim import SurveyOptions, simulate_survey, write_survey
+>>> survey = simulate_survey(SurveyOptions(lines=3, pings=500, samples=1024, seed=1))
+>>> survey.lines[0].raw.shape, survey.lines[0].altitudes.shape   # (500, 2048), (500,)
+>>> write_survey(survey, "sim_out")     # bags, params.yaml, map, ground truth, patch pairs
+"""
+
+from sss_canonical_ros.sim.options import ALTITUDE_PROFILES, ENCODINGS, SurveyOptions
+from sss_canonical_ros.sim.pairs import PAIR_METHODS, canonical_images, survey_pairs
+from sss_canonical_ros.sim.seafloor import Seafloor, make_seafloor
+from sss_canonical_ros.sim.survey import (
+    Survey,
+    SurveyLine,
+    canonical_config,
+    line_altitudes,
+    simulate_survey,
+)
+from sss_canonical_ros.sim.truth import KeypointSet, canonical_columns, raw_columns
+from sss_canonical_ros.sim.writer import survey_parameters, write_survey
+
+__all__ = [
+    "ALTITUDE_PROFILES",
+    "ENCODINGS",
+    "PAIR_METHODS",
+    "KeypointSet",
+    "Seafloor",
+    "Survey",
+    "SurveyLine",
+    "SurveyOptions",
+    "canonical_columns",
+    "canonical_config",
+    "canonical_images",
+    "line_altitudes",
+    "make_seafloor",
+    "raw_columns",
+    "simulate_survey",
+    "survey_pairs",
+    "survey_parameters",
+    "write_survey",
+]

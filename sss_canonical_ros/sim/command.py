@@ -1,0 +1,124 @@
+"""``sss-canonical simulate -o DIR``: a simulated multi-line survey with its ground truth."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from sss_canonical_ros.core.config import FIXED_LAWS
+from sss_canonical_ros.progress import Progress
+from sss_canonical_ros.sim.options import ALTITUDE_PROFILES, ENCODINGS, SurveyOptions
+from sss_canonical_ros.sim.survey import simulate_survey
+from sss_canonical_ros.sim.writer import check_output_dir, write_survey
+
+__all__ = ["add_arguments", "options_from_args", "run"]
+
+_D = SurveyOptions.__dataclass_fields__
+
+
+def _default(name: str) -> object:
+    return _D[name].default
+
+
+def _altitudes(text: str) -> tuple[float, ...]:
+    try:
+        return tuple(float(v) for v in text.split(","))
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(
+            f"altitudes are comma-separated metres, got {text!r}"
+        ) from e
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``simulate``."""
+    parser.add_argument("-o", "--output", required=True, metavar="DIR",
+                        help="new (or empty) folder for the survey")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="write into an existing non-empty folder, replacing its survey files")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
+    g = parser.add_argument_group("survey")
+    g.add_argument("--lines", type=int, default=_default("lines"),
+                   help="survey lines (%(default)s)")
+    g.add_argument("--pings", type=int, default=_default("pings"),
+                   help="pings per line (%(default)s)")
+    g.add_argument("--samples", type=int, default=_default("samples"),
+                   help="samples per side (%(default)s)")
+    g.add_argument("--range", dest="slant_range", type=float, default=_default("slant_range"),
+                   help="slant range per side, m (%(default)s)")
+    g.add_argument("--line-spacing", type=float, default=_default("line_spacing"),
+                   help="across-track distance between lines, m (%(default)s)")
+    g.add_argument("--altitudes", type=_altitudes, default=None, metavar="H1,H2,...",
+                   help="base altitude of each line, m (default: 6 to 14 m spread over the lines)")
+    g.add_argument("--altitude-profile", choices=ALTITUDE_PROFILES,
+                   default=_default("altitude_profile"), help="(%(default)s)")
+    g.add_argument("--altitude-amplitude", type=float, default=_default("altitude_amplitude"),
+                   help="peak deviation of the altitude profile, m (%(default)s)")
+    g.add_argument("--ping-spacing", type=float, default=_default("ping_spacing"),
+                   help="along-track distance between pings, m (%(default)s)")
+    g.add_argument("--blocks", type=int, default=_default("blocks"),
+                   help="bright blocks casting shadows (%(default)s)")
+    g.add_argument("--seed", type=int, default=_default("seed"), help="(%(default)s)")
+    s = parser.add_argument_group("sonar and seafloor")
+    s.add_argument("--law", choices=FIXED_LAWS, default=_default("law"),
+                   help="Lambertian law of the seafloor (%(default)s)")
+    s.add_argument("--beam-width", type=float, default=_default("beam_width_deg"),
+                   help="one-way -3 dB vertical beam width, degrees (%(default)s)")
+    s.add_argument("--depression", type=float, default=_default("depression_deg"),
+                   help="depression of the beam axis, degrees (%(default)s)")
+    s.add_argument("--speckle", type=float, default=_default("speckle_looks"), metavar="LOOKS",
+                   help="Gamma speckle looks, 0 for none (%(default)s)")
+    s.add_argument("--encoding", choices=tuple(ENCODINGS), default=_default("encoding"),
+                   help="raw ping encoding (%(default)s)")
+    s.add_argument("--ground-resolution", type=float, default=_default("ground_resolution"),
+                   help="canonical bin size for params.yaml and the pairs, m (%(default)s)")
+    parser.add_argument("--no-pairs", action="store_true", help="skip the patch pairs")
+
+
+def options_from_args(args: argparse.Namespace) -> SurveyOptions:
+    """SurveyOptions from the parsed command line (SimulationError on a bad value)."""
+    return SurveyOptions(
+        lines=args.lines, pings=args.pings, samples=args.samples, slant_range=args.slant_range,
+        line_spacing=args.line_spacing, altitudes=args.altitudes,
+        altitude_profile=args.altitude_profile, altitude_amplitude=args.altitude_amplitude,
+        ping_spacing=args.ping_spacing, blocks=args.blocks, seed=args.seed, law=args.law,
+        beam_width_deg=args.beam_width, depression_deg=args.depression,
+        speckle_looks=args.speckle, encoding=args.encoding,
+        ground_resolution=args.ground_resolution,
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Simulate, then write the survey folder; prints a one-paragraph summary."""
+    options = options_from_args(args)
+    out = Path(args.output)
+    check_output_dir(out, args.overwrite)  # before the work, not after it
+    start = time.perf_counter()
+    pings = options.lines * options.pings
+    # The forward model, the bags and the pairs each count the survey's pings once.
+    stages = 2 if args.no_pairs else 3
+    bar = Progress("simulate", stages * pings, not args.quiet and sys.stderr.isatty())
+    done = 0
+
+    def advance(k: int) -> None:
+        nonlocal done
+        done += k
+        bar.update(done)
+
+    try:
+        survey = simulate_survey(options, progress=advance)
+        counts = write_survey(survey, out, overwrite=args.overwrite, pairs=not args.no_pairs,
+                              progress=advance)
+    finally:
+        bar.close()
+    if not args.quiet:
+        pairs = ", ".join(f"{m} {n}" for m, n in counts.items()) or "none"
+        print(
+            f"simulated {options.lines} lines x {options.pings} pings x 2x{options.samples} "
+            f"samples (law {options.law}, seed {options.seed}) in "
+            f"{time.perf_counter() - start:.1f} s -> {out}\n"
+            f"keypoint sets {len(survey.keypoint_sets)}; patch pairs: {pairs}",
+            file=sys.stdout,
+        )
+    return 0

@@ -1,0 +1,190 @@
+"""write_survey(): a simulated survey on disk, ready for ``replay`` and ``evaluate``.
+
+Layout of the output folder::
+
+    bags/line_<i>/          rosbag2 (MCAP, zstd): /sss/raw (sensor_msgs/Image, one display row
+                            per ping, the survey's encoding, frame "sss") and /altitude
+                            (std_msgs/Float32 at each ping's stamp as log time)
+    params.yaml             the node's parameters matching the simulated sonar (its own law)
+    survey.yaml             the options, per-line offsets and altitudes, the seed
+    reflectivity.npy        (pings, columns) float32 map; reflectivity.png, a picture of it
+    correspondences.csv     ground truth, one row per keypoint and line pair (below)
+    pairs/<method>/*.npz    patch pairs, method raw, none, cos, cos2, cot (same names in each)
+
+``correspondences.csv`` columns: ``set`` (the pair's file stem), ``line1``, ``line2``, ``ping``
+(row in both lines), ``y`` (m across track, positive to starboard), ``raw_column1``,
+``raw_column2`` (display column in each line's raw rows) and ``canonical_column1``,
+``canonical_column2`` (display column in the canonical rows of ``params.yaml``); columns are
+fractional with pixel centres at integers (see ``sim/truth.py``).
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from sss_canonical_ros.errors import SimulationError
+from sss_canonical_ros.evaluation.pairs import save_pair
+from sss_canonical_ros.imaging import to_mono8, write_png
+from sss_canonical_ros.params import DEFAULTS, NODE_NAME, validate_parameters
+from sss_canonical_ros.sim.pairs import survey_keypoints, survey_pairs
+from sss_canonical_ros.sim.survey import Survey, SurveyLine, canonical_config
+
+__all__ = [
+    "ALTITUDE_TOPIC",
+    "FRAME_ID",
+    "check_output_dir",
+    "PING_TOPIC",
+    "raw_image_fields",
+    "survey_parameters",
+    "write_survey",
+]
+
+PING_TOPIC = "/sss/raw"
+ALTITUDE_TOPIC = "/altitude"
+FRAME_ID = "sss"
+_LITTLE = {"mono8": "u1", "mono16": "<u2", "32FC1": "<f4"}
+
+
+def raw_image_fields(row: np.ndarray, encoding: str) -> dict[str, object]:
+    """Image fields (less the header) of one raw display row: height 1, little-endian."""
+    data = np.ascontiguousarray(row, dtype=_LITTLE[encoding]).reshape(-1)
+    return {
+        "height": 1,
+        "width": int(data.shape[0]),
+        "encoding": encoding,
+        "is_bigendian": 0,
+        "step": int(data.nbytes),
+        "data": data.tobytes(),
+    }
+
+
+def survey_parameters(survey: Survey) -> dict[str, object]:
+    """The node's parameters for this survey's sonar, validated like the node would."""
+    cfg = canonical_config(survey.options)
+    values = {name: getattr(cfg, name) for name in cfg.field_names() if name in DEFAULTS}
+    return validate_parameters(values)
+
+
+def check_output_dir(out: Path, overwrite: bool) -> None:
+    """Refuse a file, or a non-empty folder unless ``overwrite`` (SimulationError)."""
+    if out.exists() and not out.is_dir():
+        raise SimulationError(f"{out} exists and is not a folder")
+    if out.is_dir() and any(out.iterdir()) and not overwrite:
+        raise SimulationError(f"{out} exists and is not empty; refusing to write into it "
+                              f"(use --overwrite)")
+
+
+def _write_text(path: Path, text: str, overwrite: bool) -> None:
+    if path.exists() and not overwrite:
+        raise SimulationError(f"{path} exists; refusing to overwrite it")
+    path.write_text(text)
+
+
+def _write_bag(path: Path, line: SurveyLine, encoding: str, overwrite: bool,
+               progress: Callable[[int], None] | None) -> None:
+    from sss_canonical_ros.io.bags import BagWriter  # rosbags: the optional "bags" extra
+
+    stamps = line.stamps_ns
+    with BagWriter(path, overwrite=overwrite) as bag:
+        for i, row in enumerate(line.raw):
+            t = int(stamps[i])
+            # The altitude first, at the ping's stamp: a reader has it when the ping comes.
+            bag.write_float32(ALTITUDE_TOPIC, t, float(line.altitudes[i]))
+            bag.write_image(PING_TOPIC, t, t, FRAME_ID, raw_image_fields(row, encoding))
+            if progress is not None and (i + 1) % 100 == 0:
+                progress(100)
+        if progress is not None:
+            progress(len(line.raw) % 100)
+
+
+def _write_correspondences(path: Path, survey: Survey, overwrite: bool) -> None:
+    if path.exists() and not overwrite:
+        raise SimulationError(f"{path} exists; refusing to overwrite it")
+    with path.open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["set", "line1", "line2", "ping", "y", "raw_column1", "raw_column2",
+                    "canonical_column1", "canonical_column2"])
+        for kset in survey.keypoint_sets:
+            raw1, _ = survey_keypoints(survey, kset, kset.line1, canonical=False)
+            raw2, _ = survey_keypoints(survey, kset, kset.line2, canonical=False)
+            can1, _ = survey_keypoints(survey, kset, kset.line1, canonical=True)
+            can2, _ = survey_keypoints(survey, kset, kset.line2, canonical=True)
+            for k in range(len(kset.pings)):
+                w.writerow([kset.name, kset.line1, kset.line2, int(kset.pings[k]),
+                            f"{kset.y[k]:.4f}", f"{raw1[k, 1]:.4f}", f"{raw2[k, 1]:.4f}",
+                            f"{can1[k, 1]:.4f}", f"{can2[k, 1]:.4f}"])
+
+
+def _survey_metadata(survey: Survey) -> dict:
+    opts = dataclasses.asdict(survey.options)
+    if opts["altitudes"] is not None:
+        opts["altitudes"] = list(opts["altitudes"])
+    return {
+        "options": opts,
+        "slant_resolution": survey.options.slant_resolution,
+        "intensity_gain": survey.gain,
+        "lines": [
+            {
+                "index": ln.index,
+                "bag": f"bags/line_{ln.index}",
+                "offset_m": ln.offset,
+                "altitude_min_m": float(ln.altitudes.min()),
+                "altitude_max_m": float(ln.altitudes.max()),
+                "first_stamp_s": float(ln.stamps[0]),
+            }
+            for ln in survey.lines
+        ],
+        "reflectivity_map": {
+            "file": "reflectivity.npy",
+            "row_m": survey.seafloor.along_resolution,
+            "column_m": survey.seafloor.across_resolution,
+            "y_of_column_0_edge_m": survey.seafloor.y_origin,
+        },
+        "keypoint_sets": len(survey.keypoint_sets),
+    }
+
+
+def write_survey(
+    survey: Survey,
+    out_dir: str | Path,
+    overwrite: bool = False,
+    pairs: bool = True,
+    progress: Callable[[int], None] | None = None,
+) -> dict[str, int]:
+    """Write ``survey`` into ``out_dir`` (module docstring); returns pair counts per method.
+
+    Refuses an existing non-empty folder unless ``overwrite`` (which replaces only the files
+    this function writes, and the ``.npz`` files of ``pairs/<method>/``). ``progress(pings)``
+    is called as bags are written and as pairs are made (twice the survey's pings in all).
+    """
+    out = Path(out_dir)
+    check_output_dir(out, overwrite)
+    out.mkdir(parents=True, exist_ok=True)
+    params = {NODE_NAME: {"ros__parameters": survey_parameters(survey)}}
+    _write_text(out / "params.yaml", yaml.safe_dump(params, sort_keys=False), overwrite)
+    _write_text(out / "survey.yaml", yaml.safe_dump(_survey_metadata(survey), sort_keys=False),
+                overwrite)
+    np.save(out / "reflectivity.npy", survey.seafloor.reflectivity)
+    write_png(out / "reflectivity.png", to_mono8(survey.seafloor.reflectivity), overwrite=overwrite)
+    _write_correspondences(out / "correspondences.csv", survey, overwrite)
+    (out / "bags").mkdir(exist_ok=True)
+    for line in survey.lines:
+        _write_bag(out / "bags" / f"line_{line.index}", line, survey.options.encoding,
+                   overwrite, progress)
+    counts: dict[str, int] = {}
+    if pairs:
+        for method, by_name in survey_pairs(survey, progress).items():
+            folder = out / "pairs" / method
+            folder.mkdir(parents=True, exist_ok=True)
+            for stale in folder.glob("*.npz"):  # only reached with overwrite
+                stale.unlink()
+            for name, pair in by_name.items():
+                save_pair(folder / f"{name}.npz", pair)
+            counts[method] = len(by_name)
+    return counts

@@ -1,0 +1,213 @@
+"""``sss-canonical sonar-altitude``: the altitude from each ping's first seafloor return,
+against the recorded altitude.
+
+Every ping of the survey goes through :class:`~sss_canonical_ros.core.SonarAltitudeEstimator`
+in order (those without a recorded altitude too: that is where the estimate is needed). Where
+the survey records an altitude, the estimate is compared with it: median absolute error, 95th
+percentile, bias. For ``.xtf`` input the vehicle's pitch (``SensorPitch``) is used, which tilts
+the sidescan fan and lengthens the first return by ``1 / cos(pitch)``; bags carry no attitude
+and are taken as level.
+
+Outputs: a summary on stdout; ``--csv`` one line per ping; ``--png`` both traces over ping
+number; ``--json`` the summary numbers.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+from collections import Counter
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from sss_canonical_ros.core import SonarAltitudeEstimator
+from sss_canonical_ros.errors import SssCanonicalError
+from sss_canonical_ros.params import config_from_parameters, validate_parameters
+
+__all__ = ["AltitudeTrace", "add_arguments", "run", "trace_altitude"]
+
+
+@dataclass
+class AltitudeTrace:
+    """Per ping: recorded and estimated altitude (m, NaN where none), reason, first returns."""
+
+    source: str
+    recorded: list[float] = field(default_factory=list)
+    estimate: list[float] = field(default_factory=list)
+    reason: list[str] = field(default_factory=list)
+    first_port: list[float] = field(default_factory=list)
+    first_starboard: list[float] = field(default_factory=list)
+    pitch_deg: list[float] = field(default_factory=list)
+    used_pitch: bool = False
+
+    def errors(self) -> np.ndarray:
+        """Estimate - recorded over the pings that have both, m."""
+        rec, est = np.asarray(self.recorded), np.asarray(self.estimate)
+        both = np.isfinite(rec) & np.isfinite(est)
+        return est[both] - rec[both]
+
+    def summary(self) -> dict[str, object]:
+        """The numbers of the summary line(s), JSON-ready."""
+        err = self.errors()
+        rec = np.asarray(self.recorded)
+        out: dict[str, object] = {
+            "source": self.source,
+            "pings": len(self.estimate),
+            "estimates": int(np.isfinite(self.estimate).sum()),
+            "reasons": dict(Counter(self.reason)),
+            "pitch": "from the file (SensorPitch)" if self.used_pitch else "not known: level",
+            "compared": int(err.size),
+            "recorded_without_estimate": int((np.isfinite(rec)
+                                              & ~np.isfinite(self.estimate)).sum()),
+        }
+        if err.size:
+            a = np.abs(err)
+            out.update(median_abs_error_m=float(np.median(a)), p95_abs_error_m=float(
+                np.percentile(a, 95)), max_abs_error_m=float(a.max()),
+                median_error_m=float(np.median(err)))
+        return out
+
+    def lines(self) -> list[str]:
+        """The summary printed by the command."""
+        s = self.summary()
+        out = [f"sonar altitude of {s['source']}: {s['pings']} pings, {s['estimates']} "
+               f"estimates ({', '.join(f'{k} {v}' for k, v in s['reasons'].items())}); "
+               f"pitch {s['pitch']}"]
+        if s["compared"]:
+            out.append(
+                f"against the recorded altitude over {s['compared']} pings: median absolute "
+                f"error {s['median_abs_error_m']:.3f} m, 95th percentile "
+                f"{s['p95_abs_error_m']:.3f} m, max {s['max_abs_error_m']:.3f} m, median error "
+                f"(bias) {s['median_error_m']:+.3f} m"
+            )
+        else:
+            out.append("no recorded altitude to compare with")
+        return out
+
+
+def _pings(source: Path, params: Mapping[str, object], ping_topic: str | None,
+           altitude_topic: str | None) -> Iterator[tuple[np.ndarray, float, float | None, float]]:
+    """``(row, recorded altitude or NaN, slant resolution or None, pitch deg)`` per ping."""
+    if source.suffix.lower() == ".xtf":
+        from sss_canonical_ros.io.xtf import read_xtf
+
+        for p in read_xtf(source):
+            yield p.row, p.altitude, p.slant_resolution, p.pitch
+        return
+    from sss_canonical_ros.survey import Survey
+
+    with Survey(source, ping_topic, altitude_topic, params) as survey:
+        for p in survey:
+            if p.row.size:
+                yield p.row, p.altitude, p.slant_resolution, 0.0
+
+
+def trace_altitude(
+    source: str | Path,
+    params: Mapping[str, object] | None = None,
+    ping_topic: str | None = None,
+    altitude_topic: str | None = None,
+    use_pitch: bool = True,
+) -> AltitudeTrace:
+    """Run the sonar altitude estimator over every ping of ``source``; see the module doc."""
+    source = Path(source)
+    given = dict(params or {})
+    config = config_from_parameters(validate_parameters(given))
+    fixed_dr = "slant_resolution" in given
+    trace = AltitudeTrace(source=str(source), used_pitch=use_pitch and
+                          source.suffix.lower() == ".xtf")
+    estimators: dict[float, SonarAltitudeEstimator] = {}
+    last: SonarAltitudeEstimator | None = None
+    for row, recorded, dr, pitch in _pings(source, given, ping_topic, altitude_topic):
+        dr = config.slant_resolution if (fixed_dr or dr is None) else float(dr)
+        est = estimators.get(dr)
+        if est is None:
+            est = estimators[dr] = SonarAltitudeEstimator(config.replace(slant_resolution=dr))
+        last = est
+        a = est(row, pitch if use_pitch else 0.0)
+        trace.recorded.append(float(recorded))
+        trace.estimate.append(a.altitude)
+        trace.reason.append(a.reason)
+        trace.first_port.append(a.first_return[0])
+        trace.first_starboard.append(a.first_return[1])
+        trace.pitch_deg.append(pitch)
+    if last is None:
+        raise SssCanonicalError(f"{source} holds no ping")
+    return trace
+
+
+def trace_picture(trace: AltitudeTrace) -> np.ndarray:
+    """Recorded and estimated altitude over ping number."""
+    from sss_canonical_ros.lineplot import Series, line_plot
+
+    s = trace.summary()
+    pings = np.arange(len(trace.estimate), dtype=float)
+    title = "Altitude: recorded vs from the sonar's first seafloor return"
+    if s["compared"]:
+        title += (f" (median |error| {s['median_abs_error_m']:.2f} m, "
+                  f"p95 {s['p95_abs_error_m']:.2f} m)")
+    series = [
+        Series("recorded", pings, np.asarray(trace.recorded), (40, 40, 40), width=3),
+        Series("sonar estimate", pings, np.asarray(trace.estimate), (214, 39, 40)),
+    ]
+    return line_plot(series, title, "ping", "altitude (m)", size=(900, 360))
+
+
+# -- the command line -------------------------------------------------------------------------
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``sss-canonical sonar-altitude``."""
+    parser.description = (
+        "Altitude from each ping's first seafloor return (both sides, smoothed, outliers "
+        "rejected), compared with the recorded altitude. Exit codes: 0 ok, 1 bad input, "
+        "2 bad command line, 130 interrupted."
+    )
+    parser.add_argument("input", metavar="BAG_OR_XTF", type=Path,
+                        help="rosbag2 folder, .mcap or .xtf file (read only)")
+    parser.add_argument("--params", metavar="FILE.yaml", type=Path,
+                        help="the node's ROS parameter file (sss_canonical or /** section)")
+    parser.add_argument("-p", "--param", metavar="NAME:=VALUE", action="append", default=[],
+                        help="override one node parameter (repeatable)")
+    parser.add_argument("--ping-topic", metavar="TOPIC", help="ping topic (bags)")
+    parser.add_argument("--altitude-topic", metavar="TOPIC", help="altitude topic (bags)")
+    parser.add_argument("--level", action="store_true",
+                        help="ignore the XTF pitch (as a live node without attitude would)")
+    parser.add_argument("--csv", metavar="FILE", type=Path, help="one line per ping")
+    parser.add_argument("--png", metavar="FILE", type=Path, help="plot both traces")
+    parser.add_argument("--json", metavar="FILE", type=Path, help="the summary numbers")
+    parser.add_argument("--overwrite", action="store_true", help="replace existing outputs")
+
+
+def run(args: argparse.Namespace) -> int:
+    """``sss-canonical sonar-altitude``; returns the exit code."""
+    from sss_canonical_ros.imaging import write_png
+    from sss_canonical_ros.replay import resolve_parameters
+
+    for path in (args.csv, args.png, args.json):
+        if path is not None and path.exists() and not args.overwrite:
+            raise SssCanonicalError(f"{path} exists; refusing to overwrite it (use --overwrite)")
+    given = resolve_parameters(args.params, args.param)
+    trace = trace_altitude(args.input, given, args.ping_topic, args.altitude_topic,
+                           use_pitch=not args.level)
+    print("\n".join(trace.lines()))
+    if args.csv is not None:
+        with args.csv.open("w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(["ping", "recorded_m", "estimate_m", "reason", "first_return_port_m",
+                        "first_return_starboard_m", "pitch_deg"])
+            for i, row in enumerate(zip(trace.recorded, trace.estimate, trace.reason,
+                                        trace.first_port, trace.first_starboard,
+                                        trace.pitch_deg, strict=True)):
+                w.writerow([i, *(f"{v:.4f}" if isinstance(v, float) and math.isfinite(v)
+                                 else ("" if isinstance(v, float) else v) for v in row)])
+    if args.png is not None:
+        write_png(args.png, trace_picture(trace), overwrite=args.overwrite)
+    if args.json is not None:
+        args.json.write_text(json.dumps(trace.summary(), indent=2) + "\n")
+    return 0

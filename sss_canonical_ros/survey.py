@@ -1,0 +1,349 @@
+"""A recorded survey (rosbag2 folder, bare ``.mcap``, or ``.xtf``) as a stream of pings with
+their altitudes, associated exactly as the live node does it (core.altitude.AltitudeBuffer).
+
+Streaming: messages are read and decoded one at a time in log-time order; only the pings that
+wait for their altitude are held (a window of ``max_altitude_age`` of bag time, at most
+:data:`MAX_PENDING` pings).
+
+**Altitude association in replay.** A ping is looked up in the altitude buffer, as in the node,
+but not before the bag has shown what the node could only wait for: it is held back until an
+altitude sample at or after its stamp has been read, or the bag's log time has passed its stamp
++ ``max_altitude_age``, or the bag ends. So a ping bracketed by two altitude samples is
+interpolated between them (where a live node receiving the later sample late would have held
+the older one), and the hold / stale / no_altitude rules are the node's. Headerless altitude
+messages (Float32, Float64) are stamped with their log time; a ping without a header (or with a
+zero stamp) is stamped with its log time.
+
+**Default topics.** Without ``ping_topic``, the ping topic is the only topic of a ping type
+(:data:`~sss_canonical_ros.io.messages.PING_TYPES`), else ``/sss/raw`` if it is one of them;
+likewise the altitude topic among the altitude types, else ``/altitude``. Anything else is a
+:class:`~sss_canonical_ros.errors.BagError` listing what the bag holds.
+
+**XTF** goes through the importer's conversion in memory: each ping's ``SensorPrimaryAltitude``
+is an altitude sample at the ping's time (none where the sonar wrote 0), and the ping's slant
+resolution comes from its slant range and sample count.
+
+**altitude_source** ``sonar`` or ``topic_then_sonar`` (parameter, as in the node) runs the
+sonar's own first-return altitude estimator (core.bottom) over every ping in order, with the
+pitch where the input records it (XTF); ``SurveyPing.altitude_from`` says which was used.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from sss_canonical_ros.core.altitude import AltitudeBuffer, AltitudeLookup
+from sss_canonical_ros.core.bottom import SonarAltitudeEstimator, select_altitude
+from sss_canonical_ros.errors import BagError, PingFormatError, SssCanonicalError
+from sss_canonical_ros.io.messages import ALTITUDE_TYPES, PING_TYPES, decode_altitude, decode_ping
+from sss_canonical_ros.params import config_from_parameters, validate_parameters
+
+__all__ = [
+    "BAD_MESSAGE",
+    "DEFAULT_ALTITUDE_TOPIC",
+    "DEFAULT_PING_TOPIC",
+    "MAX_PENDING",
+    "XTF_FRAME_ID",
+    "ns_to_seconds",
+    "Survey",
+    "SurveyPing",
+    "read_survey",
+]
+
+BAD_MESSAGE = "bad_message"
+DEFAULT_PING_TOPIC = "/sss/raw"
+DEFAULT_ALTITUDE_TOPIC = "/altitude"
+XTF_FRAME_ID = "sss"
+#: At most this many pings wait for their altitude (bounds memory on odd stamps).
+MAX_PENDING = 1024
+
+_EMPTY = np.zeros(0, dtype=np.uint8)
+
+
+@dataclass(frozen=True)
+class SurveyPing:
+    """One ping of a survey with the altitude at its stamp.
+
+    ``row`` is the ``(2n,)`` display row in its native sample type (empty for a bad message);
+    ``altitude`` is NaN unless ``reason`` is ``ok``; ``reason`` is ``ok``, an AltitudeBuffer
+    reason (``no_altitude``, ``stale_altitude``, ``invalid_altitude``) or ``bad_message``;
+    ``slant_resolution`` (m) is known from XTF, Sidescan and RawSonarImage, None for Image.
+    ``detail`` says what was wrong with a bad message.
+    """
+
+    stamp_ns: int
+    log_time_ns: int
+    frame_id: str
+    row: np.ndarray
+    altitude: float
+    reason: str
+    slant_resolution: float | None
+    detail: str = ""
+    pitch: float = 0.0  # deg, where the input records the attitude (XTF), else 0 (level)
+    altitude_from: str = "topic"  # "sonar" when altitude_source took the sonar's estimate
+
+    @property
+    def ok(self) -> bool:
+        """True when the ping has an altitude and can be transformed."""
+        return self.reason == "ok"
+
+
+def ns_to_seconds(stamp_ns: int) -> float:
+    """ns -> s exactly as ``stamp_seconds`` of a header (``sec + 1e-9 * nanosec``), so a ping
+    and an altitude with the same stamp compare equal whichever way each was stamped."""
+    sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
+    return float(sec) + 1e-9 * float(nanosec)
+
+
+@dataclass(frozen=True)
+class _Altitude:
+    log_time_ns: int
+    stamp: float  # s
+    value: float  # m
+
+
+def _pick(topics: Mapping[str, str], kinds: object, given: str | None, default: str,
+          what: str, holds: str) -> str:
+    if given is not None:
+        if given not in topics:
+            raise BagError(f"{what} topic {given} is not in the bag; it holds {holds}")
+        if topics[given] not in kinds:
+            raise BagError(
+                f"{what} topic {given} has type {topics[given]}, not one of {', '.join(kinds)}"
+            )
+        return given
+    candidates = [t for t, ty in topics.items() if ty in kinds]
+    if len(candidates) == 1:
+        return candidates[0]
+    if default in candidates:
+        return default
+    if not candidates:
+        raise BagError(f"no {what} topic (of type {', '.join(kinds)}) in the bag; it holds {holds}")
+    flag = "--ping-topic" if what == "ping" else "--altitude-topic"
+    raise BagError(
+        f"several {what} topics ({', '.join(candidates)}) and none is {default}: choose one "
+        f"with {flag}; the bag holds {holds}"
+    )
+
+
+class Survey:
+    """An open survey; iterate it for :class:`SurveyPing` in log-time order (once).
+
+    Args:
+        path: a rosbag2 folder, a bare ``.mcap`` file, or an ``.xtf`` file (never modified).
+        ping_topic, altitude_topic: topics to read (bags only); None picks the defaults.
+        params: node parameters, checked here (``max_altitude_age``, ``input_layout`` used).
+
+    After iterating, :attr:`messages_read` says how far it got. Reading a truncated or corrupt
+    file raises BagError / XtfError after every ping read before the fault has been yielded.
+    """
+
+    def __init__(
+        self,
+        path: str | Path,
+        ping_topic: str | None = None,
+        altitude_topic: str | None = None,
+        params: Mapping[str, object] | None = None,
+    ) -> None:
+        self.path = Path(path)
+        given = dict(params or {})
+        values = validate_parameters(given)
+        self.max_altitude_age = float(values["max_altitude_age"])
+        self.layout = str(values["input_layout"])
+        self.altitude_source = str(values["altitude_source"])
+        self._choose = _AltitudeSource(values, fixed_dr="slant_resolution" in given)
+        self.is_xtf = self.path.suffix.lower() == ".xtf"
+        self.ping_topic = ping_topic
+        self.altitude_topic = altitude_topic
+        self.ping_type = ""
+        self.altitude_type = ""
+        self.ping_count: int | None = None  # messages on the ping topic, when known up front
+        self.holds = ""
+        self.messages_read = 0
+        self._bag_cm = None
+        self._bag = None
+
+    # -- opening -------------------------------------------------------------------------
+
+    def __enter__(self) -> Survey:
+        if self.is_xtf:
+            if not self.path.is_file():
+                raise SssCanonicalError(f"{self.path} does not exist or is not a file")
+            if self.ping_topic is not None or self.altitude_topic is not None:
+                raise SssCanonicalError("an XTF file has no topics: drop --ping-topic and "
+                                        "--altitude-topic")
+            self.ping_topic, self.ping_type = "(XTF sonar pings)", "XTF"
+            self.altitude_topic, self.altitude_type = "(SensorPrimaryAltitude)", "XTF"
+            self.holds = "XTF sonar packets"
+            return self
+        from sss_canonical_ros.io.bags import open_bag
+
+        self._bag_cm = open_bag(self.path)
+        bag = self._bag_cm.__enter__()
+        try:
+            infos = bag.topics
+            if bag.recovered and not infos:
+                raise BagError(f"{self.path} is truncated before its first message: "
+                               f"{bag.recovered.split(';')[0]}")
+            types = {t: i.msgtype for t, i in infos.items()}
+            self.holds = bag.describe()
+            self.ping_topic = _pick(types, PING_TYPES, self.ping_topic, DEFAULT_PING_TOPIC,
+                                    "ping", self.holds)
+            self.altitude_topic = _pick(types, tuple(ALTITUDE_TYPES), self.altitude_topic,
+                                        DEFAULT_ALTITUDE_TOPIC, "altitude", self.holds)
+        except BaseException:
+            self._bag_cm.__exit__(None, None, None)
+            raise
+        self.ping_type = types[self.ping_topic]
+        self.altitude_type = types[self.altitude_topic]
+        self.ping_count = infos[self.ping_topic].count
+        self._bag = bag
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._bag_cm is not None:
+            self._bag_cm.__exit__(None, None, None)
+            self._bag_cm = self._bag = None
+
+    def describe(self) -> str:
+        """``path: pings TOPIC (TYPE), altitude TOPIC (TYPE)``."""
+        if self.is_xtf:
+            return f"{self.path}: XTF sonar pings, altitude from their SensorPrimaryAltitude"
+        return (
+            f"{self.path}: pings {self.ping_topic} ({self.ping_type}), "
+            f"altitude {self.altitude_topic} ({self.altitude_type})"
+        )
+
+    # -- reading -------------------------------------------------------------------------
+
+    def _bag_events(self) -> Iterator[SurveyPing | _Altitude]:
+        ping_topic, ping_type, layout = self.ping_topic, self.ping_type, self.layout
+        for m in self._bag.messages([ping_topic, self.altitude_topic]):
+            self.messages_read = self._bag.read_count
+            t = m.log_time_ns
+            if m.topic == ping_topic:
+                if m.message is None:
+                    yield SurveyPing(t, t, "", _EMPTY, math.nan, BAD_MESSAGE, None, m.error)
+                    continue
+                try:
+                    ping = decode_ping(ping_type, m.message, layout)
+                except PingFormatError as e:
+                    yield SurveyPing(t, t, "", _EMPTY, math.nan, BAD_MESSAGE, None, str(e))
+                    continue
+                stamp = ping.stamp_ns if ping.stamp_ns is not None else t
+                yield SurveyPing(
+                    stamp, t, ping.frame_id, ping.row, math.nan, "", ping.slant_resolution
+                )
+            elif m.message is not None:
+                try:
+                    stamp_s, value = decode_altitude(m.msgtype, m.message, ns_to_seconds(t))
+                except (AttributeError, PingFormatError):
+                    continue  # an altitude message that does not decode is no sample
+                yield _Altitude(t, stamp_s, value)
+
+    def _xtf_events(self) -> Iterator[SurveyPing | _Altitude]:
+        from sss_canonical_ros.io.xtf import read_xtf
+
+        for p in read_xtf(self.path):
+            self.messages_read = p.index + 1
+            t = p.stamp_ns
+            if math.isfinite(p.altitude):
+                yield _Altitude(t, ns_to_seconds(t), p.altitude)
+            yield SurveyPing(t, t, XTF_FRAME_ID, p.row, math.nan, "", p.slant_resolution,
+                             pitch=p.pitch)
+
+    def __iter__(self) -> Iterator[SurveyPing]:
+        events = self._xtf_events() if self.is_xtf else self._bag_events()
+        return map(self._choose, _associate(events, self.max_altitude_age))
+
+
+class _AltitudeSource:
+    """``altitude_source`` over the ping stream (in order): the topic's association, the
+    sonar's own estimate (core.bottom), or the topic with the sonar where the topic has none.
+
+    The estimator sees every ping, also while the topic serves, so it is warm when needed; one
+    runs per slant resolution (a survey may change range).
+    """
+
+    def __init__(self, values: Mapping[str, object], fixed_dr: bool) -> None:
+        self.source = str(values["altitude_source"])
+        self._config = config_from_parameters(values)
+        self._fixed_dr = fixed_dr
+        self._estimators: dict[float, SonarAltitudeEstimator] = {}
+
+    def __call__(self, ping: SurveyPing) -> SurveyPing:
+        if self.source == "topic" or ping.reason == BAD_MESSAGE:
+            return ping
+        dr = self._config.slant_resolution
+        if ping.slant_resolution is not None and not self._fixed_dr:
+            dr = ping.slant_resolution
+        estimator = self._estimators.get(dr)
+        if estimator is None:
+            estimator = SonarAltitudeEstimator(self._config.replace(slant_resolution=dr))
+            self._estimators[dr] = estimator
+        sonar = estimator(ping.row, ping.pitch)
+        topic = AltitudeLookup(ping.altitude, ping.reason, math.nan)
+        choice = select_altitude(self.source, topic, sonar)
+        return replace(ping, altitude=choice.altitude, reason=choice.reason,
+                       altitude_from=choice.source)
+
+
+def _associate(events: Iterator[SurveyPing | _Altitude], max_age: float) -> Iterator[SurveyPing]:
+    """Give each ping its altitude (see the module docstring), in the order the pings came."""
+    buffer = AltitudeBuffer(max_age=max_age)
+    pending: deque[SurveyPing] = deque()
+    newest = -math.inf  # stamp of the newest altitude sample read, s
+    wait_ns = int(max_age * 1e9)
+
+    def resolve(p: SurveyPing) -> SurveyPing:
+        if p.reason:  # a bad message: nothing to look up
+            return p
+        look = buffer.at(ns_to_seconds(p.stamp_ns))
+        return replace(p, altitude=look.altitude, reason=look.reason)
+
+    fault: SssCanonicalError | None = None
+    try:
+        for event in events:
+            if isinstance(event, _Altitude):
+                buffer.add(event.stamp, event.value)
+                newest = max(newest, event.stamp)
+            else:
+                pending.append(event)
+            now = event.log_time_ns
+            while pending:
+                head = pending[0]
+                if not (
+                    head.reason
+                    or newest >= ns_to_seconds(head.stamp_ns)
+                    or now > head.stamp_ns + wait_ns
+                    or len(pending) > MAX_PENDING
+                ):
+                    break
+                yield resolve(pending.popleft())
+    except SssCanonicalError as e:  # a truncated or corrupt file: flush, then report it
+        fault = e
+    # The end of the bag (or its fault): what was read is all it can tell.
+    while pending:
+        yield resolve(pending.popleft())
+    if fault is not None:
+        raise fault
+
+
+def read_survey(
+    path: str | Path,
+    ping_topic: str | None = None,
+    altitude_topic: str | None = None,
+    params: Mapping[str, object] | None = None,
+) -> Iterator[SurveyPing]:
+    """The pings of a rosbag2 folder, bare ``.mcap`` or ``.xtf`` with their altitudes, streamed.
+
+    See :class:`Survey` (and the module docstring for the topic choice and the association).
+    """
+    with Survey(path, ping_topic, altitude_topic, params) as survey:
+        yield from survey

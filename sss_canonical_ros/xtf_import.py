@@ -1,0 +1,153 @@
+"""``sss-canonical import-xtf FILE.xtf -o BAG``: an XTF sidescan file as a rosbag2 bag.
+
+The bag (MCAP, zstd) holds, per sonar ping, at the ping's time (header stamp and log time):
+
+- ``/sss/raw``: ``sensor_msgs/msg/Image``, one display row (port far to near, then starboard
+  near to far; XTF already stores port far to near) at the sonar's bit depth: ``mono16`` for
+  2 bytes per sample, ``mono8`` for 1, ``32FC1`` for float samples;
+- ``/altitude``: ``std_msgs/msg/Float32`` of ``SensorPrimaryAltitude``. Pings whose altitude is
+  0 (the sonar's "unknown") are imported but carry no altitude message.
+
+Beside the bag, ``BAG.params.yaml`` (``sss_canonical: ros__parameters:``) gives the
+``slant_resolution`` (the channel's slant range / samples of the first ping), which
+``sss-canonical replay BAG --params BAG.params.yaml`` and the node accept.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from sss_canonical_ros.errors import SssCanonicalError, XtfError
+from sss_canonical_ros.progress import Progress
+from sss_canonical_ros.survey import DEFAULT_ALTITUDE_TOPIC, DEFAULT_PING_TOPIC, XTF_FRAME_ID
+
+__all__ = ["add_arguments", "import_xtf", "params_path_for", "run", "xtf_encoding"]
+
+_ENCODINGS = {np.dtype(np.uint8): "mono8", np.dtype(np.uint16): "mono16",
+              np.dtype(np.float32): "32FC1"}
+
+
+def xtf_encoding(dtype: np.dtype) -> str:
+    """The Image encoding of an XTF sample type; XtfError for one no ping encoding holds."""
+    encoding = _ENCODINGS.get(np.dtype(dtype))
+    if encoding is None:
+        raise XtfError(f"XTF samples of type {np.dtype(dtype)} have no Image encoding here "
+                       f"(supported: {', '.join(str(d) for d in _ENCODINGS)})")
+    return encoding
+
+
+def params_path_for(bag: str | Path) -> Path:
+    """``BAG.params.yaml`` beside the bag folder."""
+    bag = Path(bag)
+    return bag.with_name(bag.name + ".params.yaml")
+
+
+def import_xtf(
+    source: str | Path,
+    output: str | Path,
+    *,
+    overwrite: bool = False,
+    progress: bool = False,
+) -> dict[str, object]:
+    """Import ``source`` into the new bag ``output``; returns counts and the parameters.
+
+    On a truncated or corrupt file the pings read before the fault are written (a valid bag)
+    and the XtfError is raised with the counts in its ``summary`` attribute.
+    """
+    from sss_canonical_ros.io.bags import BagWriter
+    from sss_canonical_ros.io.xtf import read_xtf
+
+    source, output = Path(source), Path(output)
+    params_path = params_path_for(output)
+    if not source.is_file():
+        raise XtfError(f"{source} does not exist or is not a file")
+    if output.resolve() == source.resolve() or params_path.resolve() == source.resolve():
+        raise SssCanonicalError(f"{output} would overwrite the input {source}; choose another")
+    if params_path.exists() and not overwrite:
+        raise SssCanonicalError(f"{params_path} exists; refusing to overwrite it (use --overwrite)")
+    summary: dict[str, object] = {"pings": 0, "altitudes": 0, "slant_ranges": set(),
+                                  "output": str(output), "params_file": str(params_path)}
+    first = None
+    bar = Progress("import-xtf", None, progress)
+    with BagWriter(output, overwrite=overwrite) as bag:
+        try:
+            for ping in read_xtf(source):
+                if first is None:
+                    first = ping
+                    encoding = xtf_encoding(ping.row.dtype)
+                t = ping.stamp_ns
+                row = ping.row.astype(ping.row.dtype.newbyteorder("<"), copy=False)
+                fields = {"height": 1, "width": row.shape[0], "encoding": encoding,
+                          "is_bigendian": 0, "step": row.nbytes, "data": row.tobytes()}
+                bag.write_image(DEFAULT_PING_TOPIC, t, t, XTF_FRAME_ID, fields)
+                if np.isfinite(ping.altitude):
+                    bag.write_float32(DEFAULT_ALTITUDE_TOPIC, t, ping.altitude)
+                    summary["altitudes"] += 1
+                summary["pings"] += 1
+                summary["slant_ranges"].add(round(ping.slant_range, 6))
+                bar.update(summary["pings"])
+        except XtfError as e:
+            e.summary = summary
+            raise
+        finally:
+            bar.close()
+    if first is None:
+        raise XtfError(f"{source} holds no sidescan pings")
+    params = {"slant_resolution": float(first.slant_resolution), "first_sample_range": 0.0,
+              "altitude_type": "float32"}
+    summary["params"] = params
+    text = (
+        f"# Made by sss-canonical import-xtf from {source.name}: slant range "
+        f"{first.slant_range:.4f} m / {first.n_samples} samples per channel.\n"
+        + yaml.safe_dump({"sss_canonical": {"ros__parameters": params}}, sort_keys=False)
+    )
+    params_path.write_text(text)
+    return summary
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``sss-canonical import-xtf``."""
+    parser.description = (
+        "Import an XTF sidescan file into a new rosbag2 (MCAP, zstd) bag: /sss/raw Image rows "
+        "at the sonar's bit depth and /altitude Float32, at each ping's time, plus "
+        "BAG.params.yaml with the slant resolution. Exit codes: 0 ok, 1 bad input, 2 bad "
+        "command line, 130 interrupted."
+    )
+    parser.add_argument("input", metavar="FILE.xtf", type=Path, help="XTF file (read only)")
+    parser.add_argument("-o", "--output", metavar="BAG", type=Path, required=True,
+                        help="new rosbag2 folder to write (refused if it exists)")
+    parser.add_argument("--overwrite", action="store_true", help="replace existing outputs")
+    parser.add_argument("-q", "--quiet", action="store_true", help="no progress, no summary")
+
+
+def _print(summary: dict[str, object]) -> None:
+    ranges = sorted(summary["slant_ranges"])
+    print(f"pings   {summary['pings']} on {DEFAULT_PING_TOPIC}, "
+          f"{summary['altitudes']} altitudes on {DEFAULT_ALTITUDE_TOPIC}")
+    print(f"output  {summary['output']}")
+    if "params" in summary:
+        print(f"params  {summary['params_file']}: slant_resolution "
+              f"{summary['params']['slant_resolution']:.6f} m")
+    if len(ranges) > 1:
+        print(f"note    the slant range changes during the file ({', '.join(map(str, ranges))} m);"
+              " the parameter file holds the first ping's")
+
+
+def run(args: argparse.Namespace) -> int:
+    """``sss-canonical import-xtf``; returns the exit code."""
+    try:
+        summary = import_xtf(args.input, args.output, overwrite=args.overwrite,
+                             progress=not args.quiet and sys.stdout.isatty())
+    except XtfError as e:
+        if not args.quiet and getattr(e, "summary", None):
+            _print(e.summary)
+            print(f"stopped after {e.summary['pings']} pings")
+        raise
+    if not args.quiet:
+        _print(summary)
+    return 0
