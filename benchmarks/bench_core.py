@@ -48,14 +48,16 @@ def algorithm1_loop(row: np.ndarray, h: float, cfg: CanonicalConfig, m: int) -> 
             x = k * math.sin(math.pi / 2 - theta - phi0)
             b = 1.0 if x == 0 else (math.sin(x) / x) ** 4
             corrected[j] = samples[j] / (b * math.cos(theta) ** 2)
-        for i in range(m):  # slant-range correction, bin by bin
+        near, far = ground[:-1], ground[1:]
+        for i in range(m):  # slant-range correction, bin by bin, as Algorithm 1 writes it
             lo, hi = max(i * dg, g_min), min((i + 1) * dg, ground[-1])
             if hi <= lo:
                 continue
-            j1 = max(int(np.searchsorted(ground, lo, side="right")) - 1, 0)
-            jn = min(int(np.searchsorted(ground, hi, side="left")), n)
+            # j1 = arg max_j [lo in N(j)], jn = arg min_j [hi in N(j)]: searches over the ping
+            j1 = int(np.argmax((near <= lo) & (far > lo)))
+            jn = int(np.argmax((near < hi) & (far >= hi))) if far[-1] >= hi else n - 1
             num = den = 0.0
-            for j in range(j1, jn):
+            for j in range(j1, jn + 1):
                 w = min(ground[j + 1], hi) - max(ground[j], lo)
                 if w > 0 and not math.isnan(corrected[j]):
                     num += w * corrected[j]

@@ -5,7 +5,8 @@ Per ping: :func:`~sss_canonical_ros.io.pings.image_to_ping` reads the Image,
 :class:`~sss_canonical_ros.core.CanonicalTransform` makes the canonical row, which is published
 with the input's header and pushed into the :class:`~sss_canonical_ros.waterfall.Waterfall`.
 
-Topics are relative (``sss/raw``, ``altitude`` in; ``sss/canonical``, ``sss/waterfall`` out),
+Topics are relative (``sss/raw``, ``altitude`` in; ``sss/canonical``, ``sss/waterfall`` out,
+and ``sss/altitude_estimate`` when ``altitude_source`` is ``sonar`` or ``topic_then_sonar``),
 so namespaces and remappings apply; ``/diagnostics`` is absolute. Inputs use sensor-data QoS
 (best effort, 50 deep), outputs are reliable; both can be overridden with
 ``qos_overrides.<topic>.<entity>.<policy>`` parameters at start.
@@ -54,6 +55,12 @@ from std_msgs.msg import Float32, Float64, Header
 from sss_canonical_ros.altitude_msgs import altitude_sample, stamp_seconds
 from sss_canonical_ros.core import CanonicalTransform
 from sss_canonical_ros.core.altitude import AltitudeBuffer, AltitudeLookup
+from sss_canonical_ros.core.bottom import (
+    AltitudeChoice,
+    SonarAltitudeEstimator,
+    range_fields,
+    select_altitude,
+)
 from sss_canonical_ros.errors import ConfigError, PingFormatError
 from sss_canonical_ros.io.pings import canonical_image_fields, image_to_ping, mono8_image_fields
 from sss_canonical_ros.params import (
@@ -143,6 +150,7 @@ class SssCanonicalNode(Node):
             raise
         self._transform = CanonicalTransform(config_from_parameters(self._params))
         self._altitudes = AltitudeBuffer(max_age=float(self._params["max_altitude_age"]))
+        self._make_sonar()
         self._stats = PingStats()
         self._pending: dict[str, object] | None = None
         self._pending_lock = threading.Lock()
@@ -156,6 +164,9 @@ class SssCanonicalNode(Node):
         )
         self._waterfall_pub = self.create_publisher(
             Image, "sss/waterfall", OUTPUT_QOS, qos_overriding_options=_overridable()
+        )
+        self._estimate_pub = self.create_publisher(
+            Range, "sss/altitude_estimate", OUTPUT_QOS, qos_overriding_options=_overridable()
         )
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         # The altitude subscription is created first so that, when an altitude and a ping are
@@ -200,27 +211,49 @@ class SssCanonicalNode(Node):
             return
         stamp = stamp_seconds(msg.header.stamp)
         try:
-            canonical, lookup = self._process(raw, stamp)
+            canonical, lookup, choice = self._process(raw, stamp, msg.header)
         except ValueError as e:  # a ping the transform cannot take; never a crash
             self._skip("bad_message", str(e))
             return
         if canonical is None:
             age = f", newest altitude {lookup.age:.3f} s old" if lookup.age > 0 else ""
-            self._skip(lookup.reason, f"ping at {stamp:.3f} s{age}")
+            self._skip(choice.reason, f"ping at {stamp:.3f} s{age}")
             return
         self._canonical_pub.publish(Image(header=msg.header, **canonical_image_fields(canonical)))
         self._push_waterfall(msg.header, canonical)
-        self._stats.count_out(time.perf_counter() - start, lookup.altitude, lookup.age)
+        from_sonar = choice.source == "sonar"
+        self._stats.count_out(time.perf_counter() - start, choice.altitude,
+                              0.0 if from_sonar else lookup.age, from_sonar)
 
-    def _process(self, raw: np.ndarray, stamp: float) -> tuple[np.ndarray | None, AltitudeLookup]:
+    def _process(
+        self, raw: np.ndarray, stamp: float, header: Header
+    ) -> tuple[np.ndarray | None, AltitudeLookup, AltitudeChoice]:
         """One ping ``(2n,)`` at ``stamp`` (s): its altitude, then its canonical row ``(2m,)``.
 
-        The row is None when the ping has no usable altitude (``lookup.reason`` says why).
+        The altitude is the topic's (AltitudeBuffer), the sonar's own estimate, or the sonar's
+        where the topic has none, as ``altitude_source`` says; the estimator sees every ping
+        (so it is warm when needed) and its estimate goes out on ``sss/altitude_estimate``.
+        The row is None when the ping has no usable altitude (``choice.reason`` says why).
         """
         lookup = self._altitudes.at(stamp)
-        if not lookup.ok:
-            return None, lookup
-        return self._transform(raw, lookup.altitude), lookup
+        if self._sonar is None:
+            choice = AltitudeChoice(lookup.altitude, lookup.reason, "topic")
+        else:
+            estimate = self._sonar(raw)  # level: the node has no attitude
+            fields = range_fields(estimate, self._sonar_config, raw.shape[0] // 2)
+            self._estimate_pub.publish(Range(header=header, **fields))
+            choice = select_altitude(str(self._params["altitude_source"]), lookup, estimate)
+        if not choice.ok:
+            return None, lookup, choice
+        return self._transform(raw, choice.altitude), lookup, choice
+
+    def _make_sonar(self) -> None:
+        """The sonar altitude estimator when ``altitude_source`` wants it (else None)."""
+        if self._params["altitude_source"] == "topic":
+            self._sonar, self._sonar_config = None, None
+            return
+        self._sonar_config = config_from_parameters(self._params)
+        self._sonar = SonarAltitudeEstimator(self._sonar_config)
 
     def _skip(self, reason: str, detail: str) -> None:
         self._stats.count_skip(reason, detail)
@@ -326,6 +359,8 @@ class SssCanonicalNode(Node):
             # A new transform fixes its grid on the next ping; _push_waterfall restarts the
             # waterfall if that grid differs.
             self._transform = CanonicalTransform(config_from_parameters(new))
+        if any(old[name] != new[name] for name in ("altitude_source", *_TRANSFORM_FIELDS)):
+            self._make_sonar()
         if new["max_altitude_age"] != old["max_altitude_age"]:
             self._altitudes.max_age = float(new["max_altitude_age"])
         if new["altitude_type"] != old["altitude_type"]:

@@ -12,8 +12,11 @@ from dataclasses import dataclass, field
 
 __all__ = ["SKIP_REASONS", "PingStats", "StatsReport"]
 
-#: Why a ping was not turned into a canonical row (the altitude reasons come from core.altitude).
-SKIP_REASONS: tuple[str, ...] = ("bad_message", "no_altitude", "stale_altitude", "invalid_altitude")
+#: Why a ping was not turned into a canonical row (the altitude reasons come from core.altitude,
+#: ``no_sonar_altitude`` from core.bottom with ``altitude_source: sonar``).
+SKIP_REASONS: tuple[str, ...] = (
+    "bad_message", "no_altitude", "stale_altitude", "invalid_altitude", "no_sonar_altitude"
+)
 
 
 @dataclass(frozen=True)
@@ -32,6 +35,7 @@ class PingStats:
     pings_in: int = 0
     pings_out: int = 0
     altitudes_in: int = 0
+    altitudes_from_sonar: int = 0  # pings whose altitude came from the sonar's own estimate
     skipped: dict[str, int] = field(default_factory=lambda: dict.fromkeys(SKIP_REASONS, 0))
     altitude_age: float = math.nan  # s, of the last ping that got an altitude
     altitude: float = math.nan  # m, likewise
@@ -50,9 +54,12 @@ class PingStats:
         """One altitude message arrived."""
         self.altitudes_in += 1
 
-    def count_out(self, seconds: float, altitude: float, altitude_age: float) -> None:
+    def count_out(
+        self, seconds: float, altitude: float, altitude_age: float, from_sonar: bool = False
+    ) -> None:
         """One canonical row published, after ``seconds`` of processing."""
         self.pings_out += 1
+        self.altitudes_from_sonar += from_sonar
         self._period_out += 1
         self._period_time_sum += seconds
         self._period_time_max = max(self._period_time_max, seconds)
@@ -89,6 +96,7 @@ class PingStats:
             "pings_in": str(self.pings_in),
             "pings_out": str(self.pings_out),
             "altitudes_in": str(self.altitudes_in),
+            "altitudes_from_sonar": str(self.altitudes_from_sonar),
             **{f"skipped_{reason}": str(count) for reason, count in self.skipped.items()},
             "altitude_m": f"{self.altitude:.3f}",
             "altitude_age_s": f"{self.altitude_age:.3f}",

@@ -16,6 +16,8 @@ __all__ = [
     "beam_k",
     "beam_pattern",
     "beam_pattern_at_depression",
+    "inverse_beam_pattern",
+    "inverse_lambertian",
     "lambertian",
 ]
 
@@ -66,6 +68,41 @@ def beam_pattern(
     b *= b
     b *= b
     return b
+
+
+def inverse_beam_pattern(
+    cos_theta: np.ndarray, sin_theta: np.ndarray, depression_deg: float, k: float
+) -> np.ndarray:
+    """``1 / B(phi) = (x / sin x)^4``: the beam correction's factor, inf at a null of B."""
+    phi0 = math.radians(depression_deg)
+    x = cos_theta * (k * math.cos(phi0))
+    x -= sin_theta * (k * math.sin(phi0))
+    zero = x == 0
+    q = np.sin(x)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        np.divide(x, q, out=q)
+    q[zero] = 1.0
+    q *= q
+    q *= q
+    return q
+
+
+def inverse_lambertian(
+    cos_theta: np.ndarray, sin_theta: np.ndarray, law: str
+) -> np.ndarray | None:
+    """``1 / L(theta)``: none -> None (no factor), cos -> sec, cos2 -> sec^2, cot -> tan."""
+    if law == "none":
+        return None
+    with np.errstate(divide="ignore", invalid="ignore"):
+        if law == "cos":
+            return 1.0 / cos_theta
+        if law == "cos2":
+            sec = 1.0 / cos_theta
+            sec *= sec
+            return sec
+        if law == "cot":
+            return sin_theta / cos_theta
+    raise ValueError(f"lambertian_law must be one of none, cos, cos2, cot, got {law!r}")
 
 
 def beam_pattern_at_depression(phi_deg: np.ndarray | float, depression_deg: float, k: float):

@@ -19,7 +19,7 @@ from sss_canonical_ros.core.geometry import (
     SlantGeometry,
     make_ground_grid,
 )
-from sss_canonical_ros.core.intensity import beam_k, beam_pattern, lambertian
+from sss_canonical_ros.core.intensity import beam_k, inverse_beam_pattern, inverse_lambertian
 from sss_canonical_ros.core.resample import EdgeGeometry, bin_means
 
 __all__ = [
@@ -60,7 +60,7 @@ class _Geometry:
     weight: np.ndarray  # covered length of the footprint inside [g_min, g_max]; 0 if unusable
     defined: np.ndarray  # bool: seafloor with a finite positive B L (the nadir zone included)
     seafloor: np.ndarray  # bool: the sample centre lies beyond the altitude
-    beam: np.ndarray  # B(phi) (1 without beam correction)
+    inv_beam: np.ndarray  # 1 / B(phi), inf at a null (1 without beam correction)
     edges: EdgeGeometry  # where the bin edges fall among the footprints
 
 
@@ -255,8 +255,9 @@ class CanonicalTransform:
             if stages:
                 good = (np.isfinite(a) & (a > 0))[:, None, None]
                 seafloor = good & geo.seafloor
-                with np.errstate(divide="ignore", invalid="ignore"):
-                    by_beam = np.where(seafloor & (geo.beam > 0), sides / geo.beam, np.nan)
+                with np.errstate(invalid="ignore", over="ignore"):
+                    by_beam = np.where(seafloor & (geo.inv_beam < np.inf),
+                                       sides * geo.inv_beam, np.nan)
                 sides_to_display(by_beam, out=beam[lo:hi])
                 sides_to_display(np.where(good & geo.defined, corrected, np.nan),
                                  out=angle[lo:hi])
@@ -304,18 +305,20 @@ class CanonicalTransform:
         np.sqrt(sin_t, out=sin_t)
         sin_t *= inv_centres
         seafloor = centres > h  # water column (r <= h) covers no seafloor
+        # factor = 1 / (B L): a null of B or L (an infinite factor) cannot be divided out.
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            if cfg.beam_correction:
-                beam = beam_pattern(cos_t, sin_t, cfg.depression_deg, self._k)
+            inv_beam = (
+                inverse_beam_pattern(cos_t, sin_t, cfg.depression_deg, self._k)
+                if cfg.beam_correction
+                else None
+            )
+            inv_law = inverse_lambertian(cos_t, sin_t, fixed_part(cfg.lambertian_law))
+            if inv_beam is None:
+                factor = np.ones_like(cos_t) if inv_law is None else inv_law
             else:
-                beam = np.ones_like(cos_t)
-            if cfg.lambertian_law == "none":
-                denom = beam
-            else:
-                denom = beam * lambertian(cos_t, sin_t, fixed_part(cfg.lambertian_law))
-            # A null of B or L cannot be divided out: such samples carry no weight.
-            defined = seafloor & (denom > 0)
-            factor = np.divide(1.0, denom, out=np.zeros_like(denom), where=defined)
+                factor = inv_beam.copy() if inv_law is None else inv_beam * inv_law
+            defined = seafloor & (factor < np.inf)
+        np.copyto(factor, 0.0, where=~defined)
         weight = length * defined
 
         # The footprint holding each bin edge, by inverting G: r = sqrt(g^2 + h^2).
@@ -334,7 +337,7 @@ class CanonicalTransform:
             weight=weight[:, None],
             defined=defined[:, None],
             seafloor=seafloor[:, None],
-            beam=beam[:, None],
+            inv_beam=(inv_beam if inv_beam is not None else np.ones_like(cos_t))[:, None],
             edges=EdgeGeometry.locate(start, length, edge_ground, j),
         )
 
