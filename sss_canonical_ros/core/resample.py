@@ -32,12 +32,13 @@ MIN_COVER_FRACTION = 1e-9
 def range_sums(padded: np.ndarray, j: np.ndarray) -> np.ndarray:
     """Per bin, the sum of ``x[j_i + 1 : j_{i+1}]``: the footprints wholly inside the bin.
 
-    Where that range is empty (``j_{i+1} - j_i < 2``) the result is one element, not 0: the
-    caller masks those bins (:attr:`EdgeGeometry.no_whole`).
+    Where that range is empty (``j_{i+1} - j_i < 2``) the result is garbage, not 0: the caller
+    masks those bins (:attr:`EdgeGeometry.no_whole`).
 
     Args:
         padded: ``(N, R, n + 1)`` values with a zero in the last column (so ``j + 1 = n`` is
-            valid): ``R`` rows per ping sharing that ping's footprints.
+            valid): ``R`` rows per ping sharing that ping's footprints. Used as scratch: the
+            footprints holding a bin edge are zeroed in place.
         j: ``(N, m + 1)`` int, footprint index of each bin edge, non-decreasing along a row.
 
     Returns:
@@ -46,12 +47,14 @@ def range_sums(padded: np.ndarray, j: np.ndarray) -> np.ndarray:
     n_pings, rows, width = padded.shape
     m = j.shape[1] - 1
     base = (np.arange(n_pings * rows, dtype=np.intp) * width).reshape(n_pings, rows, 1)
-    index = np.empty((n_pings, rows, 2 * m), dtype=np.intp)
-    np.add(j[:, None, :-1], base + 1, out=index[..., 0::2])
-    np.add(j[:, None, 1:], base, out=index[..., 1::2])
-    # reduceat sums index[k]:index[k+1]; the odd slots (one footprint each) are dropped.
-    sums = np.add.reduceat(padded.reshape(-1), index.reshape(-1))
-    return sums[0::2].reshape(n_pings, rows, m)
+    # A footprint holding a bin edge is never wholly inside a bin, so with those zeroed the
+    # sums over [j_i + 1, j_{i+1} + 1) are the wanted ones: one index per bin edge.
+    index = j[:, None, :] + base  # (N, R, m + 1)
+    flat = padded.reshape(-1)
+    flat[index] = 0.0
+    index += 1
+    sums = np.add.reduceat(flat, index.reshape(-1)).reshape(n_pings, rows, m + 1)
+    return sums[..., :m]  # the last slot runs on into the next row: dropped
 
 
 @dataclass(frozen=True)
