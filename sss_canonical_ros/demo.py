@@ -57,11 +57,12 @@ def _waterfalls(survey, out: Path) -> list[Path]:
     return written
 
 
-def _side_by_side(*pictures: np.ndarray, gap: int = 16, width: int = 600) -> np.ndarray:
-    """Pictures scaled to ``width`` columns each (rows kept), side by side on white."""
+def _side_by_side(*pictures: np.ndarray, gap: int = 16, width: int = 480,
+                  height: int = 320) -> np.ndarray:
+    """Pictures box-scaled to ``width`` x at most ``height`` each, side by side on white."""
     from PIL import Image
 
-    scaled = [np.asarray(Image.fromarray(p).resize((width, p.shape[0]), Image.BOX))
+    scaled = [np.asarray(Image.fromarray(p).resize((width, min(height, p.shape[0])), Image.BOX))
               for p in pictures]
     rows = max(p.shape[0] for p in scaled)
     out = np.full((rows, len(scaled) * (width + gap) - gap), 255, dtype=np.uint8)
