@@ -14,11 +14,20 @@ import argparse
 import importlib
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 from sss_canonical_ros import __version__
 from sss_canonical_ros.errors import SssCanonicalError
 
-__all__ = ["COMMANDS", "EXIT_BAD_INPUT", "EXIT_INTERRUPTED", "EXIT_OK", "EXIT_USAGE", "main"]
+__all__ = [
+    "COMMANDS",
+    "EXIT_BAD_INPUT",
+    "EXIT_INTERRUPTED",
+    "EXIT_OK",
+    "EXIT_USAGE",
+    "add_survey_options",
+    "main",
+]
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 1
@@ -36,6 +45,19 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "evaluate": ("sss_canonical_ros.evaluation.command", "patch-pair metrics, Tables I-III"),
     "figures": ("sss_canonical_ros.evaluation.figures_command", "Fig. 5 and patch-pair pictures"),
 }
+
+
+def add_survey_options(parser: argparse.ArgumentParser) -> None:
+    """The options every subcommand reading a survey shares: ``--params``, ``-p``, the topics."""
+    parser.add_argument("--params", metavar="FILE.yaml", type=Path,
+                        help="the node's ROS parameter file (sss_canonical or /** section)")
+    parser.add_argument("-p", "--param", metavar="NAME:=VALUE", action="append", default=[],
+                        help="override one node parameter (repeatable)")
+    parser.add_argument("--ping-topic", metavar="TOPIC",
+                        help="ping topic of a bag (default: the only ping topic, else /sss/raw)")
+    parser.add_argument("--altitude-topic", metavar="TOPIC",
+                        help="altitude topic of a bag (default: the only altitude topic, else "
+                        "/altitude)")
 
 
 def _top_parser() -> argparse.ArgumentParser:

@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from sss_canonical_ros.cli import add_survey_options
 from sss_canonical_ros.core import CanonicalConfig, CanonicalTransform, GroundGrid
 from sss_canonical_ros.errors import SssCanonicalError
 from sss_canonical_ros.params import config_from_parameters, validate_parameters
@@ -239,12 +240,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("input", metavar="BAG_OR_XTF", type=Path,
                         help="rosbag2 folder, .mcap or .xtf file (read only)")
-    parser.add_argument("--params", metavar="FILE.yaml", type=Path,
-                        help="the node's ROS parameter file (sss_canonical or /** section)")
-    parser.add_argument("-p", "--param", metavar="NAME:=VALUE", action="append", default=[],
-                        help="override one node parameter (repeatable)")
-    parser.add_argument("--ping-topic", metavar="TOPIC", help="ping topic (bags)")
-    parser.add_argument("--altitude-topic", metavar="TOPIC", help="altitude topic (bags)")
+    add_survey_options(parser)
     parser.add_argument("--json", metavar="FILE", type=Path, help="also write the numbers here")
     parser.add_argument("--png", metavar="FILE", type=Path,
                         help="also plot the mean per angle bin of every law")

@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from sss_canonical_ros.cli import add_survey_options
 from sss_canonical_ros.core import PingMapping, SonarAltitudeEstimator, select_altitude
 from sss_canonical_ros.core.altitude import AltitudeLookup
 from sss_canonical_ros.errors import SssCanonicalError
@@ -244,13 +245,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="mapped annotations (refused if it exists)")
     parser.add_argument("--to", choices=DIRECTIONS, required=True,
                         help="canonical: input columns are raw; raw: input columns are canonical")
-    parser.add_argument("--params", metavar="FILE.yaml", type=Path,
-                        help="the node's ROS parameter file (sss_canonical or /** section)")
-    parser.add_argument("-p", "--param", metavar="NAME:=VALUE", action="append", default=[],
-                        help="override one node parameter (repeatable), e.g. "
-                             "altitude_source:=topic_then_sonar")
-    parser.add_argument("--ping-topic", metavar="TOPIC", help="ping topic (bags)")
-    parser.add_argument("--altitude-topic", metavar="TOPIC", help="altitude topic (bags)")
+    add_survey_options(parser)  # e.g. -p altitude_source:=topic_then_sonar
     parser.add_argument("--overwrite", action="store_true", help="replace an existing output")
 
 

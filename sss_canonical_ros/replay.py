@@ -38,6 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
+from sss_canonical_ros.cli import add_survey_options
 from sss_canonical_ros.core import CanonicalTransform
 from sss_canonical_ros.core.config import CanonicalConfig
 from sss_canonical_ros.core.geometry import GroundGrid
@@ -545,14 +546,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="rosbag2 folder, .mcap or .xtf file (read only)")
     parser.add_argument("-o", "--output", metavar="OUTPUT", type=Path, required=True,
                         help="new rosbag2 folder to write (refused if it exists)")
-    parser.add_argument("--params", metavar="FILE.yaml", type=Path,
-                        help="the node's ROS parameter file (sss_canonical or /** section)")
-    parser.add_argument("-p", "--param", metavar="NAME:=VALUE", action="append", default=[],
-                        help="override one node parameter (repeatable)")
-    parser.add_argument("--ping-topic", metavar="TOPIC",
-                        help="ping topic (default: the only ping topic, else /sss/raw)")
-    parser.add_argument("--altitude-topic", metavar="TOPIC",
-                        help="altitude topic (default: the only altitude topic, else /altitude)")
+    add_survey_options(parser)
     parser.add_argument("--waterfall", action="store_true",
                         help=f"also write {WATERFALL_TOPIC} frames as the node publishes them")
     parser.add_argument("--png", metavar="FILE", type=Path,

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from sss_canonical_ros.cli import add_survey_options
 from sss_canonical_ros.core.config import LAMBERTIAN_LAWS
 from sss_canonical_ros.errors import EvaluationError
 from sss_canonical_ros.imaging import write_png
@@ -27,13 +28,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("input", nargs="?", metavar="INPUT",
                         help="rosbag2 folder, .mcap or .xtf for Fig. 5")
     parser.add_argument("-o", "--output", required=True, metavar="OUT", help="folder for PNGs")
-    parser.add_argument("--params", metavar="FILE.yaml", help="the node's parameter file")
-    parser.add_argument("-p", "--param", metavar="NAME:=VALUE", action="append", default=[],
-                        help="override one node parameter (repeatable)")
+    add_survey_options(parser)
     parser.add_argument("--law", choices=LAMBERTIAN_LAWS,
                         help="Lambertian law of the angle-corrected panel (default: parameters)")
-    parser.add_argument("--ping-topic", metavar="TOPIC")
-    parser.add_argument("--altitude-topic", metavar="TOPIC")
     parser.add_argument("--first-ping", type=int, default=0, help="first ping drawn (%(default)s)")
     parser.add_argument("--max-pings", type=int, default=2000,
                         help="pings drawn at most (%(default)s)")
