@@ -32,14 +32,35 @@ def to_mono8(
     low: float = 2.0,
     high: float = 98.0,
     limits: tuple[float, float] | None = None,
+    sample: tuple[int, int] | None = None,
+    out: np.ndarray | None = None,
+    scratch: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Any-shape float array -> uint8 of the same shape, percentile-scaled, NaN as 0."""
-    values = np.asarray(values, dtype=np.float64)
-    lo, hi = limits if limits is not None else display_limits(values, low, high)
-    with np.errstate(invalid="ignore"):
-        scaled = (values - lo) * (255.0 / (hi - lo))
-    scaled = np.nan_to_num(scaled, nan=0.0, posinf=255.0, neginf=0.0)
-    return np.clip(scaled, 0.0, 255.0).astype(np.uint8)
+    """Any-shape array -> uint8 of the same shape, percentile-scaled, NaN as 0.
+
+    ``limits`` fixes the values mapped to 0 and 255 (else the ``low``/``high`` percentiles);
+    ``sample`` ``(rows, cols)`` takes those percentiles from a regular sub-sample of at most that
+    many rows and columns of a 2-D array (neighbouring pixels carry the same levels, and a
+    500 x 5000 window costs ~100 ms in full). Computed in float32, in place: ``out`` (uint8) and
+    ``scratch`` (float32) of the array's shape may be given so that nothing is allocated.
+    """
+    values = np.asarray(values)
+    if limits is None:
+        view = values
+        if sample is not None and values.ndim == 2:
+            rows, cols = values.shape
+            view = values[:: max(1, -(-rows // sample[0])), :: max(1, -(-cols // sample[1]))]
+        limits = display_limits(view, low, high)
+    lo, hi = limits
+    scratch = np.empty(values.shape, np.float32) if scratch is None else scratch
+    out = np.empty(values.shape, np.uint8) if out is None else out
+    with np.errstate(invalid="ignore", over="ignore"):
+        np.subtract(values, np.float32(lo), out=scratch)
+        np.multiply(scratch, np.float32(255.0 / (hi - lo)), out=scratch)
+    np.clip(scratch, 0.0, 255.0, out=scratch)
+    np.copyto(scratch, 0.0, where=np.isnan(scratch))
+    out[...] = scratch  # truncates towards 0
+    return out
 
 
 def write_png(path: str | Path, image: np.ndarray, overwrite: bool = False) -> Path:

@@ -13,13 +13,12 @@ renders in its own callback group so that rendering never delays a ping).
 
 from __future__ import annotations
 
-import math
 import threading
 from dataclasses import dataclass
 
 import numpy as np
 
-from sss_canonical_ros.imaging import display_limits
+from sss_canonical_ros.imaging import to_mono8
 
 __all__ = ["SAMPLE_COLUMNS", "SAMPLE_ROWS", "Snapshot", "Waterfall", "render"]
 
@@ -37,23 +36,12 @@ def render(
 ) -> np.ndarray:
     """``(rows, cols)`` float window -> uint8 picture, scaled by its robust percentiles.
 
-    The mapping of :func:`~sss_canonical_ros.imaging.to_mono8` (``low``..``high`` percentile to
-    0..255, NaN to 0), done in place in float32: ~3 ms instead of ~25 ms for 500 x 5000, which
-    matters beside a ping stream. ``out`` (uint8) and ``scratch`` (float32) of the window's
-    shape may be given to avoid allocating.
+    :func:`~sss_canonical_ros.imaging.to_mono8` with the percentiles from a sub-sample of at
+    most :data:`SAMPLE_ROWS` x :data:`SAMPLE_COLUMNS` values (~3 ms for 500 x 5000), which
+    matters beside a ping stream; ``out`` and ``scratch`` avoid allocating.
     """
-    rows, cols = window.shape
-    row_step = max(1, math.ceil(rows / SAMPLE_ROWS))
-    column_step = max(1, math.ceil(cols / SAMPLE_COLUMNS))
-    lo, hi = display_limits(window[::row_step, ::column_step], low, high)
-    scratch = np.empty(window.shape, np.float32) if scratch is None else scratch
-    out = np.empty(window.shape, np.uint8) if out is None else out
-    np.subtract(window, np.float32(lo), out=scratch)
-    np.multiply(scratch, np.float32(255.0 / (hi - lo)), out=scratch)
-    np.clip(scratch, 0.0, 255.0, out=scratch)
-    np.copyto(scratch, 0.0, where=np.isnan(scratch))
-    out[...] = scratch  # truncates, as to_mono8's astype does
-    return out
+    return to_mono8(window, low, high, sample=(SAMPLE_ROWS, SAMPLE_COLUMNS), out=out,
+                    scratch=scratch)
 
 
 @dataclass(frozen=True)
