@@ -58,8 +58,8 @@ class _Geometry:
 
     factor: np.ndarray  # 1 / (B L) (or 1 / L) where that is defined on the seafloor, else 0
     weight: np.ndarray  # covered length of the footprint inside [g_min, g_max]; 0 if unusable
-    defined: np.ndarray  # bool: seafloor with a finite positive B L (the nadir zone included)
-    seafloor: np.ndarray  # bool: the sample centre lies beyond the altitude
+    defined: np.ndarray | None  # bool: seafloor with a finite B L (nadir zone included); None: all
+    seafloor: np.ndarray | None  # bool: the sample centre lies beyond the altitude; None: all
     inv_beam: np.ndarray  # 1 / B(phi), inf at a null (1 without beam correction)
     edges: EdgeGeometry  # where the bin edges fall among the footprints
 
@@ -146,12 +146,13 @@ class CanonicalTransform:
         self._k = beam_k(config.beam_width_deg)
         self._tan_nadir = math.tan(math.radians(config.nadir_angle_deg))
         self._cos_nadir = math.cos(math.radians(config.nadir_angle_deg))
+        self._beam_nulls = config.beam_correction and self._k >= math.pi
         self._grid = grid
         if grid is None and config.max_ground_range > 0:
             self._grid = make_ground_grid(config.ground_resolution, config.max_ground_range)
         self._grid_edges = self._grid.edges if self._grid is not None else None
         self._slant: _SlantCache | None = None
-        self._cached_key: tuple[float, int, int] | None = None
+        self._cached_key: tuple[float, int, int, bool] | None = None
         self._cached_geometry: _Geometry | None = None
         # The adaptive law's learnt angular response (core/adaptive.py), carried across pings.
         self._adaptive = (
@@ -239,7 +240,7 @@ class CanonicalTransform:
             a = alts[lo:hi]
             k0, k1 = (0, n) if stages else self._window(a, n)
             sides = _window_sides(rows[lo:hi], k0, k1)
-            geo = self._geometry(a, slant, k0, k1)
+            geo = self._geometry(a, slant, k0, k1, masks=stages)
             corrected = self._corrected(sides, geo)
             if self._adaptive is not None:
                 corrected = self._adaptive.normalise(
@@ -267,21 +268,26 @@ class CanonicalTransform:
         """``(N, 2, n)`` slant-range intensity corrected for beam and incidence angle."""
         return sides * geo.factor
 
-    def _geometry(self, alts: np.ndarray, slant: _SlantCache, k0: int, k1: int) -> _Geometry:
+    def _geometry(
+        self, alts: np.ndarray, slant: _SlantCache, k0: int, k1: int, masks: bool = False
+    ) -> _Geometry:
         # One altitude repeated (a held altitude) is worth caching.
         if alts.shape[0] == 1:
-            key = (float(alts[0]), k0, k1)
+            key = (float(alts[0]), k0, k1, masks)
             if self._cached_geometry is not None and self._cached_key == key:
                 return self._cached_geometry
-            geo = self._compute_geometry(alts, slant, k0, k1)
+            geo = self._compute_geometry(alts, slant, k0, k1, masks)
             self._cached_key, self._cached_geometry = key, geo
             return geo
-        return self._compute_geometry(alts, slant, k0, k1)
+        return self._compute_geometry(alts, slant, k0, k1, masks)
 
     def _compute_geometry(
-        self, alts: np.ndarray, slant: _SlantCache, k0: int, k1: int
+        self, alts: np.ndarray, slant: _SlantCache, k0: int, k1: int, masks: bool = False
     ) -> _Geometry:
-        """Geometry of samples ``[k0, k1)`` for ``(N,)`` altitudes (footprint indices local)."""
+        """Geometry of samples ``[k0, k1)`` for ``(N,)`` altitudes (footprint indices local).
+
+        ``masks`` asks for ``defined`` and ``seafloor`` even where they would be all True.
+        """
         cfg = self._config
         # Non-finite or non-positive altitude: an empty valid interval, so the row comes out NaN.
         good = (np.isfinite(alts) & (alts > 0))[:, np.newaxis]
@@ -304,7 +310,6 @@ class CanonicalTransform:
         sin_t = np.maximum(slant.centres2[k0:k1] - h2, 0.0)
         np.sqrt(sin_t, out=sin_t)
         sin_t *= inv_centres
-        seafloor = centres > h  # water column (r <= h) covers no seafloor
         # factor = 1 / (B L): a null of B or L (an infinite factor) cannot be divided out.
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             inv_beam = (
@@ -317,9 +322,17 @@ class CanonicalTransform:
                 factor = np.ones_like(cos_t) if inv_law is None else inv_law
             else:
                 factor = inv_beam.copy() if inv_law is None else inv_beam * inv_law
-            defined = seafloor & (factor < np.inf)
-        np.copyto(factor, 0.0, where=~defined)
-        weight = length * defined
+        # Water column (r <= h) covers no seafloor. The masks are only built where they can be
+        # False: B has a null only if k >= pi (x = k sin(phi - phi0)), and L none on the floor.
+        water = float(centres[0]) <= float(h.max())
+        if masks or water or self._beam_nulls:
+            seafloor = centres > h
+            defined = seafloor & (factor < np.inf) if self._beam_nulls else seafloor
+            np.copyto(factor, 0.0, where=~defined)
+            weight = length * defined
+        else:
+            seafloor = defined = None  # every sample is seafloor with a finite factor
+            weight = length
 
         # The footprint holding each bin edge, by inverting G: r = sqrt(g^2 + h^2).
         edge_ground = np.minimum(np.maximum(self._grid_edges, g_lo), g_hi)  # (N, m + 1)
@@ -335,8 +348,8 @@ class CanonicalTransform:
         return _Geometry(
             factor=factor[:, None],
             weight=weight[:, None],
-            defined=defined[:, None],
-            seafloor=seafloor[:, None],
+            defined=defined[:, None] if defined is not None else None,
+            seafloor=seafloor[:, None] if seafloor is not None else None,
             inv_beam=(inv_beam if inv_beam is not None else np.ones_like(cos_t))[:, None],
             edges=EdgeGeometry.locate(start, length, edge_ground, j),
         )
