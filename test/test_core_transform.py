@@ -260,3 +260,25 @@ def test_bad_altitude_gives_nan_row_not_an_exception(bad):
     cfg = CanonicalConfig(slant_resolution=0.03, ground_resolution=0.05)
     out = canonicalize(np.ones((2, 200)), np.array([bad, 1.0]), cfg)
     assert np.isnan(out[0]).all() and np.isfinite(out[1]).any()
+
+
+@settings(max_examples=40, deadline=None)
+@given(params=configs, n=st.integers(2, 150), seed=st.integers(0, 2**31))
+def test_both_ways_of_summing_whole_footprints_agree_bit_for_bit(params, n, seed):
+    """reduceat per bin and bincount per footprint sum the same footprints in the same order."""
+    import sss_canonical_ros.core.resample as resample
+
+    cfg = CanonicalConfig(**params)
+    rng = np.random.default_rng(seed)
+    rows = rng.uniform(0, 1000, (3, 2 * n))
+    rows[rng.random(rows.shape) < 0.05] = np.nan
+    alts = rng.uniform(0.5, 30.0, 3)
+    saved = resample.LABEL_BINS_PER_FOOTPRINT
+    try:
+        resample.LABEL_BINS_PER_FOOTPRINT = 0.0  # always label footprints (bincount)
+        by_labels = canonicalize(rows, alts, cfg)
+        resample.LABEL_BINS_PER_FOOTPRINT = np.inf  # always sum bin ranges (reduceat)
+        by_ranges = canonicalize(rows, alts, cfg)
+    finally:
+        resample.LABEL_BINS_PER_FOOTPRINT = saved
+    np.testing.assert_array_equal(by_labels, by_ranges)
