@@ -13,7 +13,7 @@ endif
 export ROS_DOMAIN_ID
 export RMW_IMPLEMENTATION ?= rmw_fastrtps_cpp
 
-.PHONY: venv test lint pytest demo bench clean
+.PHONY: venv test lint pytest demo bench bench-all clean
 
 venv: $(STAMP)
 
@@ -36,8 +36,15 @@ test: lint pytest
 demo: venv
 	$(PY) -m sss_canonical_ros.demo --out out
 
+# Benchmarks print tables; they time nothing in `make test`.
 bench: venv
 	$(PY) benchmarks/bench_core.py
+
+bench-all: bench
+	$(PY) benchmarks/bench_replay.py
+	$(PY) benchmarks/bench_node.py
+	$(PY) benchmarks/bench_simulate.py
+	$(PY) benchmarks/bench_issue6.py
 
 clean:
 	rm -rf out build install log .pytest_cache .ruff_cache

@@ -11,10 +11,16 @@ geometry is cached. Prints medians over several runs and the ratio to the baseli
 from __future__ import annotations
 
 import argparse
+import os
+import random
 import statistics
 import time
 
 import numpy as np
+
+# No benchmark here starts rclpy; were one to, DDS would stay on loopback.
+os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+os.environ.setdefault("ROS_DOMAIN_ID", str(random.randint(1, 100)))
 
 from sss_canonical_ros.core import (
     CanonicalConfig,
