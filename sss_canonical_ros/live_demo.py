@@ -28,10 +28,9 @@ from pathlib import Path
 import numpy as np
 
 from sss_canonical_ros.errors import SssCanonicalError
+from sss_canonical_ros.io.pings import ping_image_fields
 
 __all__ = ["NodeProcess", "Player", "latency_summary", "ros_arg", "run_live_demo"]
-
-_ENCODINGS = {"u1": "mono8", "u2": "mono16", "f4": "32FC1", "f8": "64FC1"}
 
 
 def ros_arg(value: object) -> str:
@@ -161,13 +160,7 @@ class Player:
             self._altitude_pub.publish(Range(header=header, range=float(altitude)))
         else:
             self._altitude_pub.publish(self._altitude_pub.msg_type(data=float(altitude)))
-        row = np.ascontiguousarray(row)
-        encoding = _ENCODINGS[row.dtype.kind + str(row.dtype.itemsize)]
-        self._ping_pub.publish(Image(
-            header=header, height=1, width=row.size, encoding=encoding, is_bigendian=0,
-            step=row.size * row.dtype.itemsize,
-            data=row.astype(row.dtype.newbyteorder("<")).tobytes(),
-        ))
+        self._ping_pub.publish(Image(header=header, **ping_image_fields(row)))
         return now * 1e-9
 
     def play(self, rows: np.ndarray, altitudes: np.ndarray, rate_hz: float) -> list[float]:

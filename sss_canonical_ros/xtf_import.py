@@ -22,23 +22,19 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from sss_canonical_ros.errors import SssCanonicalError, XtfError
+from sss_canonical_ros.errors import PingFormatError, SssCanonicalError, XtfError
+from sss_canonical_ros.io.pings import ping_encoding, ping_image_fields
 from sss_canonical_ros.progress import Progress
 from sss_canonical_ros.survey import DEFAULT_ALTITUDE_TOPIC, DEFAULT_PING_TOPIC, XTF_FRAME_ID
 
 __all__ = ["add_arguments", "import_xtf", "params_path_for", "run", "xtf_encoding"]
 
-_ENCODINGS = {np.dtype(np.uint8): "mono8", np.dtype(np.uint16): "mono16",
-              np.dtype(np.float32): "32FC1"}
-
-
 def xtf_encoding(dtype: np.dtype) -> str:
     """The Image encoding of an XTF sample type; XtfError for one no ping encoding holds."""
-    encoding = _ENCODINGS.get(np.dtype(dtype))
-    if encoding is None:
-        raise XtfError(f"XTF samples of type {np.dtype(dtype)} have no Image encoding here "
-                       f"(supported: {', '.join(str(d) for d in _ENCODINGS)})")
-    return encoding
+    try:
+        return ping_encoding(dtype)
+    except PingFormatError as e:
+        raise XtfError(f"XTF {e}") from e
 
 
 def params_path_for(bag: str | Path) -> Path:
@@ -81,10 +77,8 @@ def import_xtf(
                     first = ping
                     encoding = xtf_encoding(ping.row.dtype)
                 t = ping.stamp_ns
-                row = ping.row.astype(ping.row.dtype.newbyteorder("<"), copy=False)
-                fields = {"height": 1, "width": row.shape[0], "encoding": encoding,
-                          "is_bigendian": 0, "step": row.nbytes, "data": row.tobytes()}
-                bag.write_image(DEFAULT_PING_TOPIC, t, t, XTF_FRAME_ID, fields)
+                bag.write_image(DEFAULT_PING_TOPIC, t, t, XTF_FRAME_ID,
+                                ping_image_fields(ping.row, encoding))
                 if np.isfinite(ping.altitude):
                     bag.write_float32(DEFAULT_ALTITUDE_TOPIC, t, ping.altitude)
                     summary["altitudes"] += 1

@@ -92,3 +92,17 @@ def test_output_fields():
     assert (w["height"], w["width"], w["step"], w["encoding"]) == (4, 6, 6, "mono8")
     with pytest.raises(ValueError, match="2-D"):
         mono8_image_fields(np.zeros(4))
+
+
+@pytest.mark.parametrize("dtype", [np.uint8, np.uint16, np.float32, np.float64, ">u2"])
+def test_raw_ping_fields_round_trip(dtype):
+    from sss_canonical_ros.io.pings import ping_encoding, ping_image_fields
+
+    row = (np.arange(12) * 7).astype(dtype)
+    fields = ping_image_fields(row)
+    assert fields["encoding"] == ping_encoding(row.dtype) and fields["is_bigendian"] == 0
+    got = ping_from_buffer(fields["data"], fields["encoding"], 1, fields["width"],
+                           fields["step"], False)
+    np.testing.assert_array_equal(got, row)
+    with pytest.raises(PingFormatError, match="no Image encoding"):
+        ping_encoding(np.dtype(np.int32))

@@ -17,7 +17,9 @@ __all__ = [
     "canonical_image_fields",
     "image_to_ping",
     "mono8_image_fields",
+    "ping_encoding",
     "ping_from_buffer",
+    "ping_image_fields",
 ]
 
 #: Image encodings accepted for a raw ping, and the sample type of each.
@@ -94,6 +96,41 @@ def image_to_ping(msg: object, layout: str = "row") -> np.ndarray:
     except AttributeError as e:
         raise PingFormatError(f"not an Image message: {e}") from e
     return ping_from_buffer(*fields, layout=layout)
+
+
+#: The encoding a raw ping of each sample type is written with.
+_ENCODING_OF = {np.dtype(np.uint8): "mono8", np.dtype(np.uint16): "mono16",
+                np.dtype(np.float32): "32FC1", np.dtype(np.float64): "64FC1"}
+
+
+def ping_encoding(dtype: np.dtype) -> str:
+    """The Image encoding of a raw ping's sample type (PingFormatError if there is none)."""
+    encoding = _ENCODING_OF.get(np.dtype(dtype).newbyteorder("="))
+    if encoding is None:
+        raise PingFormatError(
+            f"samples of type {np.dtype(dtype)} have no Image encoding "
+            f"(supported: {', '.join(str(d) for d in _ENCODING_OF)})"
+        )
+    return encoding
+
+
+def ping_image_fields(row: np.ndarray, encoding: str | None = None) -> dict[str, object]:
+    """The Image fields (less the header) of a raw display row: height 1, little-endian.
+
+    ``encoding`` defaults to the row's own (:func:`ping_encoding`); the row is converted to
+    the encoding's sample type.
+    """
+    encoding = encoding or ping_encoding(np.asarray(row).dtype)
+    dtype = PING_ENCODINGS[encoding].newbyteorder("<")
+    data = np.ascontiguousarray(row, dtype=dtype).reshape(-1)
+    return {
+        "height": 1,
+        "width": int(data.shape[0]),
+        "encoding": encoding,
+        "is_bigendian": 0,
+        "step": int(data.nbytes),
+        "data": data.tobytes(),
+    }
 
 
 def canonical_image_fields(row: np.ndarray) -> dict[str, object]:

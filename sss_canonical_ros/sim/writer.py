@@ -31,6 +31,7 @@ import yaml
 from sss_canonical_ros.errors import SimulationError
 from sss_canonical_ros.evaluation.pairs import save_pair
 from sss_canonical_ros.imaging import to_mono8, write_png
+from sss_canonical_ros.io.pings import ping_image_fields
 from sss_canonical_ros.params import DEFAULTS, NODE_NAME, validate_parameters
 from sss_canonical_ros.sim.pairs import survey_keypoints, survey_pairs
 from sss_canonical_ros.sim.survey import Survey, SurveyLine, canonical_config
@@ -40,7 +41,6 @@ __all__ = [
     "FRAME_ID",
     "check_output_dir",
     "PING_TOPIC",
-    "raw_image_fields",
     "survey_parameters",
     "write_survey",
 ]
@@ -48,20 +48,6 @@ __all__ = [
 PING_TOPIC = "/sss/raw"
 ALTITUDE_TOPIC = "/altitude"
 FRAME_ID = "sss"
-_LITTLE = {"mono8": "u1", "mono16": "<u2", "32FC1": "<f4"}
-
-
-def raw_image_fields(row: np.ndarray, encoding: str) -> dict[str, object]:
-    """Image fields (less the header) of one raw display row: height 1, little-endian."""
-    data = np.ascontiguousarray(row, dtype=_LITTLE[encoding]).reshape(-1)
-    return {
-        "height": 1,
-        "width": int(data.shape[0]),
-        "encoding": encoding,
-        "is_bigendian": 0,
-        "step": int(data.nbytes),
-        "data": data.tobytes(),
-    }
 
 
 def survey_parameters(survey: Survey) -> dict[str, object]:
@@ -96,7 +82,7 @@ def _write_bag(path: Path, line: SurveyLine, encoding: str, overwrite: bool,
             t = int(stamps[i])
             # The altitude first, at the ping's stamp: a reader has it when the ping comes.
             bag.write_float32(ALTITUDE_TOPIC, t, float(line.altitudes[i]))
-            bag.write_image(PING_TOPIC, t, t, FRAME_ID, raw_image_fields(row, encoding))
+            bag.write_image(PING_TOPIC, t, t, FRAME_ID, ping_image_fields(row, encoding))
             if progress is not None and (i + 1) % 100 == 0:
                 progress(100)
         if progress is not None:
