@@ -5,6 +5,10 @@ Baseline, run in the same process: a direct per-output-bin Python loop of the pa
 Algorithm 1 (for each canonical bin, find the slant samples whose ground footprints overlap it,
 weight them by overlap, normalise, sum). Prints a table of medians over several runs.
 
+"1 ping" gives every ping a new altitude, so no geometry is reused (the ratios use it);
+"held alt" repeats one altitude, as the node does between altitude fixes (the geometry of
+that altitude is cached).
+
     .venv/bin/python benchmarks/bench_core.py [--repeats 7] [--quick]
 """
 
@@ -89,7 +93,7 @@ def main() -> None:
     print(f"canonical transform, {SLANT_RANGE:g} m slant range per side, "
           f"{GROUND_RESOLUTION} m ground bins, law cos2, beam correction on; "
           f"median of {args.repeats} runs; load {os.getloadavg()[0]:.2f}")
-    header = (f"{'samples':>9} | {'1 ping ms':>9} | {'batch pings/s':>13} | "
+    header = (f"{'samples':>9} | {'1 ping ms':>9} | {'held alt ms':>11} | {'batch pings/s':>13} | "
               f"{'loop ms/ping':>12} | {'x loop (1 ping)':>15} | {'x loop (batch)':>14} | "
               f"{'max rel diff':>12}")
     print(header)
@@ -106,20 +110,28 @@ def main() -> None:
             for i in range(singles):
                 transform(rows[i], alts[i])
 
+        def held_altitude_loop(rows=rows, alts=alts, transform=transform):
+            for i in range(singles):
+                transform(rows[i], alts[0])  # the node holds the newest altitude between fixes
+
         single = _median_time(one_ping_loop, args.repeats) / singles
+        held = _median_time(held_altitude_loop, args.repeats) / singles
         batched = _median_time(lambda rows=rows, alts=alts, t=transform: t(rows, alts),
                                args.repeats)
         base_pings = 1 if n > 8192 else 2
-        t0 = time.perf_counter()
+        loop = _median_time(
+            lambda rows=rows, alts=alts, cfg=cfg, m=m, k=base_pings: [
+                algorithm1_loop(rows[i], alts[i], cfg, m) for i in range(k)],
+            max(3, args.repeats // 2),
+        ) / base_pings
         base = [algorithm1_loop(rows[i], alts[i], cfg, m) for i in range(base_pings)]
-        loop = (time.perf_counter() - t0) / base_pings
         ours = transform(rows[:base_pings], alts[:base_pings])
         ok = np.isfinite(ours)
         assert (np.isfinite(np.array(base)) == ok).all(), "baseline and core disagree on NaN"
         rel = float(np.max(np.abs(np.array(base)[ok] - ours[ok]) / np.abs(ours[ok])))
-        print(f"{'2x' + str(n):>9} | {single * 1e3:9.3f} | {batch / batched:13,.0f} | "
-              f"{loop * 1e3:12.1f} | {loop / single:15,.0f} | {loop * batch / batched:14,.0f} | "
-              f"{rel:12.1e}")
+        print(f"{'2x' + str(n):>9} | {single * 1e3:9.3f} | {held * 1e3:11.3f} | "
+              f"{batch / batched:13,.0f} | {loop * 1e3:12.1f} | {loop / single:15,.0f} | "
+              f"{loop * batch / batched:14,.0f} | {rel:12.1e}")
     print("targets: 2x8192 one ping <= 0.3 ms; 2x2048 batches >= 5,000 pings/s; >= 300x the loop")
 
 

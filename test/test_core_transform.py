@@ -264,21 +264,50 @@ def test_bad_altitude_gives_nan_row_not_an_exception(bad):
 
 @settings(max_examples=40, deadline=None)
 @given(params=configs, n=st.integers(2, 150), seed=st.integers(0, 2**31))
-def test_both_ways_of_summing_whole_footprints_agree_bit_for_bit(params, n, seed):
-    """reduceat per bin and bincount per footprint sum the same footprints in the same order."""
-    import sss_canonical_ros.core.resample as resample
-
+def test_counted_and_fast_paths_agree(params, n, seed):
+    """The masked path (per-sample counts, cover summed from the pieces) and the fast path
+    (every sample counts, cover from the bin edges) give the same means."""
     cfg = CanonicalConfig(**params)
     rng = np.random.default_rng(seed)
     rows = rng.uniform(0, 1000, (3, 2 * n))
-    rows[rng.random(rows.shape) < 0.05] = np.nan
     alts = rng.uniform(0.5, 30.0, 3)
-    saved = resample.LABEL_BINS_PER_FOOTPRINT
-    try:
-        resample.LABEL_BINS_PER_FOOTPRINT = 0.0  # always label footprints (bincount)
-        by_labels = canonicalize(rows, alts, cfg)
-        resample.LABEL_BINS_PER_FOOTPRINT = np.inf  # always sum bin ranges (reduceat)
-        by_ranges = canonicalize(rows, alts, cfg)
-    finally:
-        resample.LABEL_BINS_PER_FOOTPRINT = saved
-    np.testing.assert_array_equal(by_labels, by_ranges)
+    transform = CanonicalTransform(cfg)
+    fast = transform(rows, alts)
+    counted = transform.stages(rows, alts).canonical  # stages always build the masks
+    np.testing.assert_array_equal(np.isnan(fast), np.isnan(counted))
+    ok = ~np.isnan(fast)
+    np.testing.assert_allclose(fast[ok], counted[ok], rtol=1e-6)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    n=st.integers(1, 60),
+    m=st.integers(1, 40),
+    resolution=st.sampled_from([0.05, 0.1, 0.3, 1.0, 1 / 3]),
+    seed=st.integers(0, 2**31),
+    snap=st.floats(0.0, 1.0),
+)
+def test_pieces_tile_the_footprints(n, m, resolution, seed, snap):
+    """Every footprint's pieces add up to its length and every bin's pieces to its cover,
+    also when footprint edges fall exactly on bin edges or a footprint spans many bins."""
+    from sss_canonical_ros.core.resample import Pieces
+
+    rng = np.random.default_rng(seed)
+    bin_edges = resolution * np.arange(m + 1, dtype=np.float64)
+    top = float(bin_edges[-1])
+    foot = np.sort(rng.uniform(0.0, top, (2, n + 1)), axis=1)
+    on_edge = rng.random(foot.shape) < snap  # snap some edges onto bin edges: ties
+    foot[on_edge] = bin_edges[rng.integers(0, m + 1, on_edge.sum())]
+    foot.sort(axis=1)
+    pieces = Pieces.cut(foot, bin_edges)
+    for p in range(2):
+        # Per footprint: its tail plus every head piece that belongs to it.
+        owned = pieces.tail[p].copy()
+        held = pieces.head[p] > 0
+        np.add.at(owned, pieces.holder[p][held], pieces.head[p][held])
+        np.testing.assert_allclose(owned, np.diff(foot[p]), atol=1e-12)
+        # Per bin: the tails of its run plus its head are its length inside the span.
+        runs = pieces.run_start[p]
+        tails = np.array([pieces.tail[p][runs[i]:runs[i + 1]].sum() for i in range(m)])
+        np.testing.assert_array_equal(pieces.no_tails[p], runs[1:] == runs[:-1])
+        np.testing.assert_allclose(tails + pieces.head[p], pieces.cover[p], atol=1e-12)

@@ -1,22 +1,29 @@
 """Slant -> ground resampling: the overlap-weighted bin means of SPEC section 1.
 
 A side's corrected intensity is a step function of ground range: value ``v_j`` on footprint
-``[a_j, a_j + len_j]``. Bin ``i``'s mean is the integral of that step function over the bin
-divided by the covered length: the partial footprints at the bin's two edges plus the whole
-footprints between them. The whole footprints are summed per bin in one call over all rows,
-O(n + m) per side with no Python loop, and, unlike a difference of running sums, a bin's sum
-never carries the round-off of other bins' values (the beam correction can amplify a sample
-near a null of the pattern by 1e15). Two ways, the same sums in the same order, so the same
-bits: ``np.add.reduceat`` over each bin's range of footprints costs per bin, ``np.bincount``
-with a bin label per footprint (every footprint lies wholly inside at most one bin) costs per
-footprint; :meth:`EdgeGeometry.locate` picks the cheaper from the counts. The covered length
-is the same computation on the weights, done in the same call as one more row.
+``[G_j, G_{j+1}]``. Bin ``i``'s mean is the integral of that step function over the bin divided
+by the covered length. The bin edges cut every footprint into pieces, each inside one bin:
 
-Where the bin edges fall among the footprints depends only on the ping's altitude, so
-:class:`EdgeGeometry` is computed once per ping and shared by both sides.
+- the *tail* of footprint ``j``, from ``max(G_j, start of its last bin)`` to ``G_{j+1}``, lies
+  in bin ``floor(G_{j+1} / dg)``; a footprint inside one bin is all tail. The footprints run
+  near to far, so the tails of one bin are a run of consecutive footprints, summed with one
+  ``np.add.reduceat`` over every side and ping;
+- every other piece ends at a bin edge, and a bin edge lies inside at most one footprint, so
+  those pieces are one per bin: the *head* of bin ``i`` is its part between ``max(G_j, E_i)``
+  and ``E_{i+1}``, ``j`` the footprint holding edge ``i + 1``. A bin inside one long footprint
+  (coarse samples near the nadir) is such a piece, of the whole bin.
 
-Shapes: ``N`` pings, ``S`` sides, ``n`` samples, ``m`` bins; per-ping geometry is
-``(N, 1, ...)`` and broadcasts over the sides.
+O(n + m) per side with no Python loop. Each bin's sum holds only its own pieces, added in
+footprint order, so no bin carries the round-off of another bin's values (a sample near a null
+of the beam pattern is amplified by up to 1e15, which a difference of running sums would
+spread over every later bin) and a batch gives the same bits as its pings one at a time. The
+runs and the footprint holding each edge are both counted from the same ``floor(G / dg)``
+labels, so the pieces tile the footprints exactly, ties included.
+
+Where the pieces fall depends only on the ping's altitude, so :class:`Pieces` is computed once
+per ping and shared by both sides.
+
+Shapes: ``N`` pings, ``S`` sides, ``n`` samples (footprints) per side, ``m`` bins per side.
 """
 
 from __future__ import annotations
@@ -25,158 +32,142 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["MIN_COVER_FRACTION", "EdgeGeometry", "bin_means", "range_sums", "whole_footprint_bins"]
-
-#: Label footprints (bincount) when the bins outnumber this fraction of the footprints;
-#: reduceat's cost per bin is then the larger (measured: 2 x 2458 bins over 3300 samples).
-LABEL_BINS_PER_FOOTPRINT = 0.5
+__all__ = ["MIN_COVER_FRACTION", "Pieces", "bin_means"]
 
 #: A bin covered by less than this fraction of its width counts as uncovered. It is far below
 #: any physical footprint and only keeps round-off slivers (1e-16 m) from making a value.
 MIN_COVER_FRACTION = 1e-9
 
 
-def whole_footprint_bins(footprint: np.ndarray, n: int) -> np.ndarray:
-    """``(N, m + 1)`` edge footprints -> ``(N, n)`` int32: the bin each footprint lies wholly in.
+@dataclass(frozen=True)
+class Pieces:
+    """The footprints of ``N`` pings cut at the bin edges (one per ping, shared by the sides).
 
-    Footprint ``f`` is wholly inside bin ``i`` when ``j_i < f < j_{i+1}`` (``j`` the footprint
-    holding each bin edge, non-decreasing); a footprint that holds an edge, or lies before the
-    first or beyond the last edge, gets ``m`` (a bin that is dropped).
+    ``tail`` ``(N, n)``: length of each footprint's last piece; ``run_start`` ``(N, m + 1)``:
+    the first footprint whose tail lies in bin ``i`` (``i = m``: beyond the grid), so bin
+    ``i``'s tails are footprints ``run_start[i] .. run_start[i + 1] - 1``; ``no_tails``
+    ``(N, m)``: bins without any; ``head`` ``(N, m)``: length of each bin's piece that ends at
+    its far edge (0 where no footprint holds that edge); ``holder`` ``(N, m)``: the footprint
+    that piece belongs to (clipped into range); ``cover`` ``(N, m)``: each bin's length inside
+    the footprints' span ``[G_0, G_n]``.
     """
-    n_pings, edges = footprint.shape
-    m = edges - 1
-    pings = np.arange(n_pings)[:, np.newaxis]
-    # Bin i's whole footprints start at j_i + 1: count the starts at or before each footprint.
-    starts = (footprint + 1 + pings * (n + 1)).reshape(-1)
-    count = np.bincount(starts, minlength=n_pings * (n + 1)).reshape(n_pings, n + 1)
-    label = np.cumsum(count[:, :n], axis=1, dtype=np.int32)
-    label -= 1
-    np.copyto(label, m, where=(label < 0) | (label >= m))
-    label.reshape(-1)[(footprint + pings * n).reshape(-1)] = m  # edge footprints: never whole
-    return label
+
+    tail: np.ndarray
+    run_start: np.ndarray
+    no_tails: np.ndarray
+    head: np.ndarray
+    holder: np.ndarray
+    cover: np.ndarray
+
+    @classmethod
+    def cut(cls, foot_edges: np.ndarray, bin_edges: np.ndarray) -> Pieces:
+        """Cut ``(N, n + 1)`` footprint edges (ground range, non-decreasing, inside
+        ``[0, bin_edges[-1]]``) at the ``(m + 1,)`` bin edges ``i * dg``.
+
+        Footprints clipped to a valid interval simply have zero length outside it.
+        """
+        n_pings, n1 = foot_edges.shape
+        n, m = n1 - 1, bin_edges.shape[0] - 1
+        resolution = float(bin_edges[1])
+        # The bin holding each footprint edge (truncation is floor: edges are >= 0), and that
+        # bin's near edge. An edge rounded a hair below its bin's near edge gives a tail of
+        # -1 ulp: harmless, it only moves a sliver of length between neighbouring bins.
+        bin_of_edge = (foot_edges * (1.0 / resolution)).astype(np.intp)
+        near, far = foot_edges[:, :-1], foot_edges[:, 1:]
+        tail = np.multiply(bin_of_edge[:, 1:], resolution)
+        np.maximum(tail, near, out=tail)
+        np.subtract(far, tail, out=tail)
+
+        # in_or_before[i] = footprint edges in bins 0..i. Edge i + 1 is held by footprint
+        # in_or_before[i] - 1, and the tails of bin i end at edges in_or_before[i-1] .. [i] - 1.
+        row = np.arange(n_pings)[:, np.newaxis]
+        labels = bin_of_edge + row * (m + 1) if n_pings > 1 else bin_of_edge
+        count = np.bincount(labels.reshape(-1), minlength=n_pings * (m + 1))
+        in_or_before = np.cumsum(count.reshape(n_pings, m + 1), axis=1)
+        run_start = np.empty((n_pings, m + 1), dtype=np.intp)
+        run_start[:, 0] = 0
+        np.subtract(in_or_before[:, :m], 1, out=run_start[:, 1:])
+        np.maximum(run_start, 0, out=run_start)
+        no_tails = run_start[:, 1:] == run_start[:, :-1]
+        holder = in_or_before[:, :m]
+        holder -= 1
+        held = (holder >= 0) & (holder < n)
+        np.maximum(holder, 0, out=holder)
+        np.minimum(holder, n - 1, out=holder)
+        if n_pings > 1:
+            head = foot_edges.reshape(-1)[holder + row * n1]
+        else:
+            head = foot_edges[:, holder[0]]
+        np.maximum(head, bin_edges[:-1], out=head)
+        np.subtract(bin_edges[1:], head, out=head)
+        np.maximum(head, 0.0, out=head)
+        head *= held
+
+        span = np.maximum(bin_edges, foot_edges[:, :1])
+        np.minimum(span, foot_edges[:, -1:], out=span)
+        cover = span[:, 1:] - span[:, :-1]
+        return cls(tail=tail, run_start=run_start, no_tails=no_tails, head=head, holder=holder,
+                   cover=cover)
 
 
-def range_sums(padded: np.ndarray, j: np.ndarray) -> np.ndarray:
-    """Per bin, the sum of ``x[j_i + 1 : j_{i+1}]``: the footprints wholly inside the bin.
+def _gather(per_sample: np.ndarray, pieces: Pieces) -> np.ndarray:
+    """``(N, S, n)`` per-sample values -> ``(N, S, m)`` at the footprint of every head."""
+    n_pings, rows, n = per_sample.shape
+    base = (np.arange(n_pings * rows) * n).reshape(n_pings, rows, 1)
+    return per_sample.reshape(-1)[pieces.holder[:, np.newaxis] + base]
 
-    Args:
-        padded: ``(N, R, n + 1)`` values with a zero in the last column (so ``j + 1 = n`` is
-            valid): ``R`` rows per ping sharing that ping's footprints. Used as scratch: the
-            footprints holding a bin edge are zeroed in place.
-        j: ``(N, m + 1)`` int, footprint index of each bin edge, non-decreasing along a row.
 
-    Returns:
-        ``(N, R, m)`` float64, 0 where no footprint lies wholly inside a bin.
-    """
-    n_pings, rows, width = padded.shape
-    m = j.shape[1] - 1
-    base = (np.arange(n_pings * rows, dtype=np.intp) * width).reshape(n_pings, rows, 1)
-    # A footprint holding a bin edge is never wholly inside a bin, so with those zeroed the
-    # sums over [j_i + 1, j_{i+1} + 1) are the wanted ones: one index per bin edge.
-    index = j[:, None, :] + base  # (N, R, m + 1)
-    flat = padded.reshape(-1)
-    flat[index] = 0.0
-    index += 1
-    sums = np.add.reduceat(flat, index.reshape(-1)).reshape(n_pings, rows, m + 1)[..., :m]
-    # reduceat gives one element, not 0, for an empty range: no whole footprint there.
-    np.copyto(sums, 0.0, where=(j[:, None, 1:] - j[:, None, :-1]) < 2)
+def _bin_sums(per_sample: np.ndarray, tail: np.ndarray, head: np.ndarray,
+              pieces: Pieces) -> np.ndarray:
+    """``(N, S, n)`` values, ``(N, 1, n)`` tail and ``(N, 1, m)`` head weights -> ``(N, S, m)``
+    sums of value x weight over every bin's pieces."""
+    n_pings, rows, n = per_sample.shape
+    # One zero after the last footprint keeps the run start n of an empty last run valid.
+    weighted = np.empty((n_pings, rows, n + 1))
+    weighted[..., n] = 0.0
+    np.multiply(per_sample, tail, out=weighted[..., :n])
+    start = pieces.run_start[:, np.newaxis] + (
+        np.arange(n_pings * rows) * (n + 1)).reshape(n_pings, rows, 1)
+    sums = np.add.reduceat(weighted.reshape(-1), start.reshape(-1))
+    sums = sums.reshape(n_pings, rows, -1)[..., :-1]
+    # reduceat gives one element, not 0, for an empty run.
+    np.copyto(sums, 0.0, where=pieces.no_tails[:, np.newaxis])
+    sums += _gather(per_sample, pieces) * head
     return sums
 
 
-@dataclass(frozen=True)
-class EdgeGeometry:
-    """Where the ``m + 1`` bin edges fall among the ``n`` footprints, for ``N`` pings.
-
-    ``footprint`` ``(N, 1, m + 1)`` is the index of the footprint holding each clipped edge.
-    Per bin ``(N, 1, m)``: ``near_length`` is the covered length taken from the footprint at
-    the bin's near edge and ``far_length`` from the one at its far edge (0 when both edges lie
-    in one footprint, which ``near_length`` then holds whole). ``whole_bin`` ``(N, 1, n)``, when
-    the bins are dense enough for labels to pay, is the bin each footprint lies wholly inside
-    (``m`` for none); None means :func:`range_sums` is the cheaper way.
-    """
-
-    footprint: np.ndarray
-    near_length: np.ndarray
-    far_length: np.ndarray
-    whole_bin: np.ndarray | None
-
-    @classmethod
-    def locate(
-        cls,
-        foot_start: np.ndarray,
-        foot_length: np.ndarray,
-        edge_ground: np.ndarray,
-        footprint: np.ndarray,
-    ) -> EdgeGeometry:
-        """From ``(N, n)`` footprints and ``(N, m + 1)`` clipped edges and their footprint index.
-
-        An index off by one at a footprint boundary is harmless: the offset is clipped into it.
-        """
-        flat = footprint + (np.arange(footprint.shape[0]) * foot_start.shape[1])[:, np.newaxis]
-        length = foot_length.reshape(-1)[flat]
-        offset = edge_ground - foot_start.reshape(-1)[flat]
-        np.maximum(offset, 0.0, out=offset)
-        np.minimum(offset, length, out=offset)
-        same = footprint[:, 1:] == footprint[:, :-1]
-        # One footprint: the part between the two offsets. Across: the near footprint's tail
-        # and the far footprint's head.
-        near = np.where(same, offset[:, 1:] - offset[:, :-1], length[:, :-1] - offset[:, :-1])
-        far = np.where(same, 0.0, offset[:, 1:])
-        n, m = foot_start.shape[1], footprint.shape[1] - 1
-        whole = (
-            whole_footprint_bins(footprint, n)[:, None]
-            if m > LABEL_BINS_PER_FOOTPRINT * n
-            else None
-        )
-        return cls(footprint[:, None], near[:, None], far[:, None], whole)
-
-
 def bin_means(
-    values: np.ndarray, weight: np.ndarray, edges: EdgeGeometry, bin_width: float
+    values: np.ndarray,
+    pieces: Pieces,
+    bin_width: float,
+    factor: np.ndarray | None = None,
+    counted: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Overlap-weighted mean of ``values`` in every bin.
+    """Overlap-weighted mean of ``values`` (times ``factor``) in every bin.
 
     Args:
-        values: ``(N, S, n)`` corrected intensity, finite everywhere (0 where it has no weight).
-        weight: ``(N, 1, n)`` (shared by the sides) or ``(N, S, n)`` covered length of each
-            footprint inside the valid interval, 0 for samples that carry no weight.
-        edges: where the bin edges fall (:meth:`EdgeGeometry.locate`).
+        values: ``(N, S, n)`` intensity per side, near to far.
+        pieces: where the footprints fall among the bins (:meth:`Pieces.cut`).
         bin_width: nominal bin width, m, for the coverage threshold.
+        factor: ``(N, 1, n)`` per-sample multiplier applied before averaging, or None.
+        counted: None when every sample counts (the cover is then the bins' length inside the
+            footprints' span); else ``(N, 1 or S, n)`` bool: only those samples count, and
+            ``values`` elsewhere are ignored (they may be NaN).
 
     Returns:
         ``(N, S, m)`` float64 means, NaN where a bin has no cover.
     """
-    n_pings, n_sides, n = values.shape
-    n_weights = weight.shape[1]
-    rows = n_sides + n_weights
-    j = edges.footprint  # (N, 1, m + 1)
-    m1 = j.shape[-1]
-    # Rows 0..S-1: value x length; rows S..: length (the covered length is the same integral).
-    # For reduceat, a zero column at the end keeps its index n valid.
-    pad = 1 if edges.whole_bin is None else 0
-    weighted = np.empty((n_pings, rows, n + pad))
-    weighted[..., n:] = 0.0
-    np.multiply(values, weight, out=weighted[:, :n_sides, :n])
-    weighted[:, n_sides:, :n] = weight
-    if edges.whole_bin is None:
-        whole = range_sums(weighted, j[:, 0])
+    tail = pieces.tail[:, np.newaxis]
+    head = pieces.head[:, np.newaxis]
+    if counted is not None:
+        values = np.where(counted, values, 0.0)
+        cover = _bin_sums(counted.astype(np.float64), tail, head, pieces)
     else:
-        # Each footprint adds into its own bin of its own row (bin m of every row is dropped),
-        # in footprint order: a bin's sum is the sequential sum of its footprints.
-        label = edges.whole_bin + (np.arange(n_pings * rows) * m1).reshape(n_pings, rows, 1)
-        whole = np.bincount(label.reshape(-1), weights=weighted.reshape(-1),
-                            minlength=n_pings * rows * m1).reshape(n_pings, rows, m1)[..., :-1]
-
-    # The step function's value at each edge's footprint: the intensity, or 1 where covered.
-    step = np.empty((n_pings, rows, m1))
-    flat = j + (np.arange(n_pings * n_sides).reshape(n_pings, n_sides, 1) * n)
-    step[:, :n_sides] = values.reshape(-1)[flat]
-    flat_w = j + (np.arange(n_pings * n_weights).reshape(n_pings, n_weights, 1) * n)
-    step[:, n_sides:] = weight.reshape(-1)[flat_w] > 0
-
-    integral = whole + step[..., :-1] * edges.near_length
-    integral += step[..., 1:] * edges.far_length
-    total, cover = integral[:, :n_sides], integral[:, n_sides:]
+        cover = pieces.cover[:, np.newaxis]
+    if factor is not None:
+        tail = tail * factor
+        head = head * _gather(factor, pieces)
+    total = _bin_sums(values, tail, head, pieces)
     with np.errstate(divide="ignore", invalid="ignore"):
         means = total / cover
     np.copyto(means, np.nan, where=cover <= MIN_COVER_FRACTION * bin_width)

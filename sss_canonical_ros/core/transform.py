@@ -20,7 +20,7 @@ from sss_canonical_ros.core.geometry import (
     make_ground_grid,
 )
 from sss_canonical_ros.core.intensity import beam_k, inverse_beam_pattern, inverse_lambertian
-from sss_canonical_ros.core.resample import EdgeGeometry, bin_means
+from sss_canonical_ros.core.resample import Pieces, bin_means
 
 __all__ = [
     "CanonicalTransform",
@@ -57,11 +57,10 @@ class _Geometry:
     """
 
     factor: np.ndarray  # 1 / (B L) (or 1 / L) where that is defined on the seafloor, else 0
-    weight: np.ndarray  # covered length of the footprint inside [g_min, g_max]; 0 if unusable
     defined: np.ndarray | None  # bool: seafloor with a finite B L (nadir zone included); None: all
     seafloor: np.ndarray | None  # bool: the sample centre lies beyond the altitude; None: all
     inv_beam: np.ndarray  # 1 / B(phi), inf at a null (1 without beam correction)
-    edges: EdgeGeometry  # where the bin edges fall among the footprints
+    pieces: Pieces  # the footprints, clipped to [g_min, g_max], cut at the bin edges
 
 
 def display_to_sides(rows: np.ndarray, dtype: np.dtype | None = None) -> np.ndarray:
@@ -211,15 +210,21 @@ class CanonicalTransform:
         Below ``k0`` every footprint ends inside the nadir zone (``r <= h / cos(theta0)``);
         from ``k1`` on every footprint starts beyond the grid. Both keep a one-sample margin.
         """
-        good = alts[np.isfinite(alts) & (alts > 0)]
-        if good.size == 0:
-            return 0, n
+        if alts.shape[0] == 1:  # one ping: plain floats cost less than numpy calls
+            low = high = float(alts[0])
+            if not (math.isfinite(low) and low > 0):
+                return 0, n
+        else:
+            good = alts[np.isfinite(alts) & (alts > 0)]
+            if good.size == 0:
+                return 0, n
+            low, high = float(good.min()), float(good.max())
         cfg = self._config
         dr, r0 = cfg.slant_resolution, cfg.first_sample_range
-        r_near = float(good.min()) / self._cos_nadir
+        r_near = low / self._cos_nadir
         k0 = max(0, math.floor((r_near - r0) / dr) - 1)
         far = self._grid.max_ground_range
-        r_far = math.sqrt(far * far + float(good.max()) ** 2)
+        r_far = math.sqrt(far * far + high * high)
         k1 = min(n, math.ceil((r_far - r0) / dr) + 2)
         return (k0, k1) if k1 > k0 else (0, n)
 
@@ -241,17 +246,21 @@ class CanonicalTransform:
             k0, k1 = (0, n) if stages else self._window(a, n)
             sides = _window_sides(rows[lo:hi], k0, k1)
             geo = self._geometry(a, slant, k0, k1, masks=stages)
+            counted = geo.defined
+            if not (integer or np.isfinite(sides).all()):
+                # Non-finite samples carry no weight: per-side masks for this chunk.
+                finite = np.isfinite(sides)
+                counted = finite if counted is None else finite & counted
+            if self._adaptive is None and not stages:
+                means = bin_means(sides, geo.pieces, grid.resolution, factor=geo.factor,
+                                  counted=counted)
+                sides_to_display(means, out=out[lo:hi])
+                continue
             corrected = self._corrected(sides, geo)
             if self._adaptive is not None:
                 corrected = self._adaptive.normalise(
                     corrected, a, slant.centres[k0:k1], grid.max_ground_range)
-            if integer or np.isfinite(corrected).all():
-                means = bin_means(corrected, geo.weight, geo.edges, grid.resolution)
-            else:
-                # Non-finite samples carry no weight: per-side weights for this chunk.
-                finite = np.isfinite(corrected)
-                means = bin_means(np.where(finite, corrected, 0.0), geo.weight * finite,
-                                  geo.edges, grid.resolution)
+            means = bin_means(corrected, geo.pieces, grid.resolution, counted=counted)
             sides_to_display(means, out=out[lo:hi])
             if stages:
                 good = (np.isfinite(a) & (a > 0))[:, None, None]
@@ -294,15 +303,15 @@ class CanonicalTransform:
         h = np.where(good, alts[:, np.newaxis], 1.0)  # (N, 1)
         h2 = h * h
 
-        # Footprints clipped to the valid interval [g_min, g_max], g_max = G(r0 + n*dr).
+        # Footprints clipped to the valid interval [g_min, g_max]: g_max is G(r0 + n*dr) or the
+        # grid's end, whichever is nearer.
         g_hi = np.sqrt(np.maximum(slant.max_range2 - h2, 0.0))
+        np.minimum(g_hi, self._grid.max_ground_range, out=g_hi)
         g_lo = np.where(good, np.minimum(h * self._tan_nadir, g_hi), g_hi)
-        clipped = np.maximum(slant.edges2[k0 : k1 + 1] - h2, 0.0)
-        np.sqrt(clipped, out=clipped)  # G at every sample edge, (N, k1 - k0 + 1)
-        np.maximum(clipped, g_lo, out=clipped)
-        np.minimum(clipped, g_hi, out=clipped)
-        start = clipped[:, :-1]
-        length = clipped[:, 1:] - start
+        foot = np.maximum(slant.edges2[k0 : k1 + 1] - h2, 0.0)
+        np.sqrt(foot, out=foot)  # G at every sample edge, (N, k1 - k0 + 1)
+        np.maximum(foot, g_lo, out=foot)
+        np.minimum(foot, g_hi, out=foot)
 
         centres = slant.centres[k0:k1]
         inv_centres = slant.inv_centres[k0:k1]
@@ -322,36 +331,25 @@ class CanonicalTransform:
                 factor = np.ones_like(cos_t) if inv_law is None else inv_law
             else:
                 factor = inv_beam.copy() if inv_law is None else inv_beam * inv_law
-        # Water column (r <= h) covers no seafloor. The masks are only built where they can be
-        # False: B has a null only if k >= pi (x = k sin(phi - phi0)), and L none on the floor.
-        water = float(centres[0]) <= float(h.max())
-        if masks or water or self._beam_nulls:
+        # Water column (r <= h) covers no seafloor. The masks are only built where they can
+        # matter: B has a null only if k >= pi (x = k sin(phi - phi0)), L has none on the
+        # floor, and a water-column sample ends at a slant range below h + dr/2, so its
+        # footprint clipped at g_min is empty unless G(h + dr/2) > g_min.
+        dr = cfg.slant_resolution
+        water = (centres[0] <= h) & (dr * (h + 0.25 * dr) > g_lo * g_lo)
+        if masks or self._beam_nulls or water.any():
             seafloor = centres > h
             defined = seafloor & (factor < np.inf) if self._beam_nulls else seafloor
             np.copyto(factor, 0.0, where=~defined)
-            weight = length * defined
         else:
             seafloor = defined = None  # every sample is seafloor with a finite factor
-            weight = length
-
-        # The footprint holding each bin edge, by inverting G: r = sqrt(g^2 + h^2).
-        edge_ground = np.minimum(np.maximum(self._grid_edges, g_lo), g_hi)  # (N, m + 1)
-        at = np.sqrt(edge_ground * edge_ground + h2)
-        at -= cfg.first_sample_range
-        at *= 1.0 / cfg.slant_resolution
-        # Truncation is floor here (at >= k0 >= 0); the index is counted from k0.
-        np.maximum(at, k0, out=at)
-        np.minimum(at, k1 - 1, out=at)
-        j = at.astype(np.intp)
-        j -= k0
 
         return _Geometry(
             factor=factor[:, None],
-            weight=weight[:, None],
             defined=defined[:, None] if defined is not None else None,
             seafloor=seafloor[:, None] if seafloor is not None else None,
             inv_beam=(inv_beam if inv_beam is not None else np.ones_like(cos_t))[:, None],
-            edges=EdgeGeometry.locate(start, length, edge_ground, j),
+            pieces=Pieces.cut(foot, self._grid_edges),
         )
 
 
