@@ -17,12 +17,10 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import random
-import statistics
-import time
 
-os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-os.environ.setdefault("ROS_DOMAIN_ID", str(random.randint(1, 100)))
+from harness import keep_dds_on_loopback, median_time
+
+keep_dds_on_loopback()
 
 import numpy as np  # noqa: E402
 
@@ -72,15 +70,6 @@ def algorithm1_loop(row: np.ndarray, h: float, cfg: CanonicalConfig, m: int) -> 
     return out
 
 
-def _median_time(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=7, help="runs per measurement (median)")
@@ -114,12 +103,12 @@ def main() -> None:
             for i in range(singles):
                 transform(rows[i], alts[0])  # the node holds the newest altitude between fixes
 
-        single = _median_time(one_ping_loop, args.repeats) / singles
-        held = _median_time(held_altitude_loop, args.repeats) / singles
-        batched = _median_time(lambda rows=rows, alts=alts, t=transform: t(rows, alts),
+        single = median_time(one_ping_loop, args.repeats) / singles
+        held = median_time(held_altitude_loop, args.repeats) / singles
+        batched = median_time(lambda rows=rows, alts=alts, t=transform: t(rows, alts),
                                args.repeats)
         base_pings = 1 if n > 8192 else 2
-        loop = _median_time(
+        loop = median_time(
             lambda rows=rows, alts=alts, cfg=cfg, m=m, k=base_pings: [
                 algorithm1_loop(rows[i], alts[i], cfg, m) for i in range(k)],
             max(3, args.repeats // 2),

@@ -11,18 +11,14 @@ geometry is cached. Prints medians over several runs and the ratio to the baseli
 from __future__ import annotations
 
 import argparse
-import os
-import random
-import statistics
-import time
 
 import numpy as np
+from harness import keep_dds_on_loopback, median_time
 
 # No benchmark here starts rclpy; were one to, DDS would stay on loopback.
-os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-os.environ.setdefault("ROS_DOMAIN_ID", str(random.randint(1, 100)))
+keep_dds_on_loopback()
 
-from sss_canonical_ros.core import (
+from sss_canonical_ros.core import (  # noqa: E402
     CanonicalConfig,
     CanonicalTransform,
     PingMapping,
@@ -43,15 +39,6 @@ def _pings(count: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray
         side[:, :6] = 32767
         rows[i] = np.concatenate([side[0][::-1], side[1]]).clip(0, 65535)
     return rows, alts
-
-
-def _time(fn, repeats: int) -> float:
-    runs = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        runs.append(time.perf_counter() - t0)
-    return statistics.median(runs)
 
 
 def main() -> None:
@@ -89,15 +76,15 @@ def main() -> None:
     print(f"{k} pings of 2 x {N} uint16 samples, median of {args.repeats} runs (load: see "
           "uptime)")
     print(f"{'case':<34} {'us/ping':>9} {'ratio':>7}")
-    base_stream = _time(stream(cfg), args.repeats) / k * 1e6
-    base_batch = _time(batch(cfg), args.repeats) / k * 1e6
+    base_stream = median_time(stream(cfg), args.repeats) / k * 1e6
+    base_batch = median_time(batch(cfg), args.repeats) / k * 1e6
     cases = [
         ("cos2, streamed (baseline)", base_stream, base_stream),
-        ("adaptive, streamed", _time(stream(adaptive), args.repeats) / k * 1e6, base_stream),
+        ("adaptive, streamed", median_time(stream(adaptive), args.repeats) / k * 1e6, base_stream),
         ("cos2, one batch (baseline)", base_batch, base_batch),
-        ("adaptive, one batch", _time(batch(adaptive), args.repeats) / k * 1e6, base_batch),
-        ("sonar altitude estimator", _time(sonar, args.repeats) / k * 1e6, base_stream),
-        ("mapping 50 points both ways", _time(mapped, args.repeats) / k * 1e6, base_stream),
+        ("adaptive, one batch", median_time(batch(adaptive), args.repeats) / k * 1e6, base_batch),
+        ("sonar altitude estimator", median_time(sonar, args.repeats) / k * 1e6, base_stream),
+        ("mapping 50 points both ways", median_time(mapped, args.repeats) / k * 1e6, base_stream),
     ]
     for name, t, ref in cases:
         print(f"{name:<34} {t:9.1f} {t / ref:7.2f}")

@@ -15,11 +15,11 @@ from __future__ import annotations
 
 import argparse
 import os
-import random
 import sys
 from pathlib import Path
 
 import numpy as np
+from harness import keep_dds_on_loopback
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
@@ -88,8 +88,7 @@ def main() -> int:
     args, _ = parser.parse_known_args()
     if args.relay:
         return relay_main()
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    os.environ.setdefault("ROS_DOMAIN_ID", str(random.randint(1, 100)))
+    keep_dds_on_loopback()
     rng = np.random.default_rng(0)
     rows = rng.gamma(2.0, 3000.0, (128, 2 * N_SAMPLES)).clip(0, 65535).astype(np.uint16)
     targets = {

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import random
 import resource
 import shutil
 import statistics
@@ -27,10 +26,10 @@ import time
 from pathlib import Path
 
 import numpy as np
+from harness import keep_dds_on_loopback
 
 # No benchmark here starts rclpy; were one to, DDS would stay on loopback.
-os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-os.environ.setdefault("ROS_DOMAIN_ID", str(random.randint(1, 100)))
+keep_dds_on_loopback()
 
 N_SAMPLES = 4096
 RATE_HZ = 10.0

@@ -14,15 +14,15 @@ from __future__ import annotations
 
 import argparse
 import os
-import random
 import shutil
 import statistics
 import tempfile
 import time
 from pathlib import Path
 
-os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-os.environ.setdefault("ROS_DOMAIN_ID", str(random.randint(1, 100)))
+from harness import keep_dds_on_loopback
+
+keep_dds_on_loopback()
 
 from sss_canonical_ros.core import CanonicalTransform  # noqa: E402
 from sss_canonical_ros.evaluation.pairs import save_pair  # noqa: E402

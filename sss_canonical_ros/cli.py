@@ -22,6 +22,7 @@ from sss_canonical_ros.errors import SssCanonicalError
 __all__ = [
     "COMMANDS",
     "EXIT_BAD_INPUT",
+    "EXIT_CODES_HELP",
     "EXIT_INTERRUPTED",
     "EXIT_OK",
     "EXIT_USAGE",
@@ -33,6 +34,11 @@ EXIT_OK = 0
 EXIT_BAD_INPUT = 1
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
+#: The epilog of every subcommand's --help.
+EXIT_CODES_HELP = (
+    "Exit codes: 0 ok; 1 bad input (a one-line reason on stderr, partial output kept valid); "
+    "2 bad command line; 130 interrupted."
+)
 
 #: subcommand -> (module, one-line help). Add a line here to add a subcommand.
 COMMANDS: dict[str, tuple[str, str]] = {
@@ -83,7 +89,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     name, rest = argv[0], argv[1:]
     module_name, help_ = COMMANDS[name]
     module = importlib.import_module(module_name)
-    parser = argparse.ArgumentParser(prog=f"sss-canonical {name}", description=help_)
+    parser = argparse.ArgumentParser(prog=f"sss-canonical {name}", description=help_,
+                                     epilog=EXIT_CODES_HELP)
     module.add_arguments(parser)
     args = parser.parse_args(rest)
     try:

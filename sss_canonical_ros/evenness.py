@@ -235,8 +235,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.description = (
         "Evenness of the canonical waterfall across incidence angle, for the laws none, cos, "
         "cos2, cot and adaptive: the coefficient of variation of the mean per 5 deg incidence "
-        "bin from nadir_angle_deg to 85 deg (0 = flat). Exit codes: 0 ok, 1 bad input, "
-        "2 bad command line, 130 interrupted."
+        "bin from nadir_angle_deg to 85 deg (0 = flat)."
     )
     parser.add_argument("input", metavar="BAG_OR_XTF", type=Path,
                         help="rosbag2 folder, .mcap or .xtf file (read only)")

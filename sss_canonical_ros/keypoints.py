@@ -234,8 +234,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``sss-canonical map-keypoints``."""
     parser.description = (
         "Convert annotations (CSV with ping and column) between raw and canonical display "
-        "columns, with each ping's altitude. Exit codes: 0 ok, 1 bad input, 2 bad command "
-        "line, 130 interrupted."
+        "columns, with each ping's altitude."
     )
     parser.add_argument("input", metavar="BAG_OR_XTF", type=Path,
                         help="the survey the annotations belong to (read only)")

@@ -539,8 +539,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.description = (
         "Replay a recorded survey (rosbag2 folder with sqlite3 or MCAP storage, bare .mcap, or "
         ".xtf) through the canonical transform into a new rosbag2 (MCAP, zstd) bag holding "
-        f"{CANONICAL_TOPIC}. Exit codes: 0 ok, 1 bad input (partial output kept valid), "
-        "2 bad command line, 130 interrupted."
+        f"{CANONICAL_TOPIC}."
     )
     parser.add_argument("input", metavar="INPUT", type=Path,
                         help="rosbag2 folder, .mcap or .xtf file (read only)")

@@ -166,8 +166,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``sss-canonical sonar-altitude``."""
     parser.description = (
         "Altitude from each ping's first seafloor return (both sides, smoothed, outliers "
-        "rejected), compared with the recorded altitude. Exit codes: 0 ok, 1 bad input, "
-        "2 bad command line, 130 interrupted."
+        "rejected), compared with the recorded altitude."
     )
     parser.add_argument("input", metavar="BAG_OR_XTF", type=Path,
                         help="rosbag2 folder, .mcap or .xtf file (read only)")

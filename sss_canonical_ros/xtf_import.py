@@ -109,8 +109,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.description = (
         "Import an XTF sidescan file into a new rosbag2 (MCAP, zstd) bag: /sss/raw Image rows "
         "at the sonar's bit depth and /altitude Float32, at each ping's time, plus "
-        "BAG.params.yaml with the slant resolution. Exit codes: 0 ok, 1 bad input, 2 bad "
-        "command line, 130 interrupted."
+        "BAG.params.yaml with the slant resolution."
     )
     parser.add_argument("input", metavar="FILE.xtf", type=Path, help="XTF file (read only)")
     parser.add_argument("-o", "--output", metavar="BAG", type=Path, required=True,

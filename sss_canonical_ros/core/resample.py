@@ -81,8 +81,7 @@ class Pieces:
         # in_or_before[i] = footprint edges in bins 0..i. Edge i + 1 is held by footprint
         # in_or_before[i] - 1, and the tails of bin i end at edges in_or_before[i-1] .. [i] - 1.
         row = np.arange(n_pings)[:, np.newaxis]
-        labels = bin_of_edge + row * (m + 1) if n_pings > 1 else bin_of_edge
-        count = np.bincount(labels.reshape(-1), minlength=n_pings * (m + 1))
+        count = np.bincount((bin_of_edge + row * (m + 1)).reshape(-1), minlength=n_pings * (m + 1))
         in_or_before = np.cumsum(count.reshape(n_pings, m + 1), axis=1)
         run_start = np.empty((n_pings, m + 1), dtype=np.intp)
         run_start[:, 0] = 0
@@ -94,10 +93,7 @@ class Pieces:
         held = (holder >= 0) & (holder < n)
         np.maximum(holder, 0, out=holder)
         np.minimum(holder, n - 1, out=holder)
-        if n_pings > 1:
-            head = foot_edges.reshape(-1)[holder + row * n1]
-        else:
-            head = foot_edges[:, holder[0]]
+        head = foot_edges.reshape(-1)[holder + row * n1]
         np.maximum(head, bin_edges[:-1], out=head)
         np.subtract(bin_edges[1:], head, out=head)
         np.maximum(head, 0.0, out=head)

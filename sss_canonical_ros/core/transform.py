@@ -247,20 +247,20 @@ class CanonicalTransform:
             sides = _window_sides(rows[lo:hi], k0, k1)
             geo = self._geometry(a, slant, k0, k1, masks=stages)
             counted = geo.defined
-            if not (integer or np.isfinite(sides).all()):
-                # Non-finite samples carry no weight: per-side masks for this chunk.
+            if not integer:
                 finite = np.isfinite(sides)
-                counted = finite if counted is None else finite & counted
+                if not finite.all():
+                    # Non-finite samples carry no weight: per-side masks for this chunk.
+                    counted = finite if counted is None else finite & counted
             if self._adaptive is None and not stages:
-                means = bin_means(sides, geo.pieces, grid.resolution, factor=geo.factor,
-                                  counted=counted)
-                sides_to_display(means, out=out[lo:hi])
-                continue
-            corrected = self._corrected(sides, geo)
-            if self._adaptive is not None:
-                corrected = self._adaptive.normalise(
-                    corrected, a, slant.centres[k0:k1], grid.max_ground_range)
-            means = bin_means(corrected, geo.pieces, grid.resolution, counted=counted)
+                values, factor = sides, geo.factor  # the factor goes into the piece weights
+            else:
+                corrected = self._corrected(sides, geo)
+                if self._adaptive is not None:
+                    corrected = self._adaptive.normalise(
+                        corrected, a, slant.centres[k0:k1], grid.max_ground_range)
+                values, factor = corrected, None
+            means = bin_means(values, geo.pieces, grid.resolution, factor=factor, counted=counted)
             sides_to_display(means, out=out[lo:hi])
             if stages:
                 good = (np.isfinite(a) & (a > 0))[:, None, None]
