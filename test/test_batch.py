@@ -7,10 +7,12 @@ from __future__ import annotations
 
 import json
 import os
+import pickle
 import shutil
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -19,8 +21,10 @@ import pytest
 from bagfactory import read_canonical
 
 from sss_canonical_ros.batch import BAG, DONE, MANIFEST, NPZ
-from sss_canonical_ros.batch.tasks import PARTIAL_MARK
+from sss_canonical_ros.batch.child import ReplayRequest
+from sss_canonical_ros.batch.tasks import PARTIAL_MARK, InputTask, run_input
 from sss_canonical_ros.commands.main import main
+from sss_canonical_ros.io.bags import INCOMPLETE_MARKER
 from sss_canonical_ros.io.parameter_file import load_parameter_file
 from sss_canonical_ros.replay import ReplayIncomplete, replay
 
@@ -257,3 +261,99 @@ def test_ctrl_c_closes_the_cluster_and_leaves_a_valid_manifest(survey, tmp_path)
     assert sum(e["status"] == "skipped" for e in m["inputs"]) >= 1
     for k in range(6):
         _assert_same_outputs(out / f"line_{k}", survey["refs"][f"line_{k % LINES}"])
+
+
+CHILD = "sss_canonical_ros.batch.child"
+
+
+@pytest.fixture(scope="module")
+def long_bag(tmp_path_factory):
+    """One simulated bag long enough (1,500 pings) to be caught mid-file, and its params."""
+    root = tmp_path_factory.mktemp("long")
+    assert main(["simulate", "-o", str(root), "--lines", "1", "--pings", "1500", "--samples",
+                 "128", "--no-pairs", "--quiet"]) == 0
+    return root / "bags" / "line_0", load_parameter_file(root / "params.yaml")
+
+
+def _children(pid: int) -> list[int]:
+    """Live replay processes (batch/child.py) whose parent is ``pid``, read from /proc."""
+    found = []
+    for d in Path("/proc").iterdir():
+        if not d.name.isdigit():
+            continue
+        try:
+            fields = (d / "stat").read_text().rsplit(")", 1)[1].split()
+            cmd = (d / "cmdline").read_bytes().replace(b"\0", b" ").decode()
+        except OSError:
+            continue
+        if int(fields[1]) == pid and fields[0] != "Z" and CHILD in cmd:
+            found.append(int(d.name))
+    return found
+
+
+def _gone(pid: int) -> bool:
+    try:
+        return (Path(f"/proc/{pid}") / "stat").read_text().rsplit(")", 1)[1].split()[0] == "Z"
+    except OSError:
+        return True
+
+
+def _wait_for(what, timeout: float = 60.0):
+    deadline = time.monotonic() + timeout
+    while not (got := what()):
+        assert time.monotonic() < deadline, "timed out"
+        time.sleep(0.01)
+    return got
+
+
+def test_a_replay_process_killed_mid_file_fails_its_input_alone(long_bag, tmp_path):
+    """The replay runs in a child process of the task (batch/child.py): killed mid-file, its
+    input fails with the reason and leaves nothing that counts as done; the next try is whole."""
+    src, params = long_bag
+    out = tmp_path / "out"
+    out.mkdir()
+    task = InputTask(str(src), str(out), "line_0", "0" * 64, params)
+    killed: list[int] = []
+
+    def kill_mid_file() -> None:
+        def writing():
+            kids = _children(os.getpid())
+            return kids if kids and list(out.glob("line_0.partial-*/canonical")) else []
+        kids = _wait_for(writing)
+        os.kill(kids[0], signal.SIGKILL)
+        killed.append(kids[0])
+
+    killer = threading.Thread(target=kill_mid_file)
+    killer.start()
+    entry = run_input(task)
+    killer.join()
+    assert killed
+    assert entry["status"] == "failed", entry
+    assert "killed by signal 9" in entry["reason"] and "\n" not in entry["reason"]
+    assert not (out / "line_0").exists() and not list(out.glob("line_0.partial-*"))
+    entry = run_input(task)
+    assert (entry["status"], entry["pings_read"], entry["pings_written"]) == ("ok", 1500, 1500)
+    assert (out / "line_0" / DONE).is_file() and not list(out.glob("line_0.partial-*"))
+
+
+def test_the_replay_process_dies_with_its_worker(long_bag, tmp_path):
+    """A worker killed outright (SIGKILL: no cleanup of its own) takes its replay with it."""
+    src, params = long_bag
+    bag = tmp_path / "canonical"
+    code = ("import pickle, sys; from sss_canonical_ros.batch.child import replay_in_child; "
+            "replay_in_child(pickle.loads(sys.stdin.buffer.read()))")
+    worker = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE)
+    try:
+        assert worker.stdin is not None
+        worker.stdin.write(pickle.dumps(ReplayRequest(str(src), str(bag),
+                                                      str(tmp_path / NPZ), params=params)))
+        worker.stdin.close()
+        kids = _wait_for(lambda: _children(worker.pid) if bag.exists() else [])
+        worker.kill()
+        worker.wait()
+        _wait_for(lambda: _gone(kids[0]), timeout=5.0)
+    finally:
+        if worker.poll() is None:
+            worker.kill()
+            worker.wait()
+    assert (bag / INCOMPLETE_MARKER).exists()  # it was stopped mid-file, not finished

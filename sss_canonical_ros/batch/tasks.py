@@ -17,8 +17,8 @@ from dataclasses import dataclass, field
 from enum import Enum
 from pathlib import Path
 
+from sss_canonical_ros.batch.child import ReplayRequest, replay_in_child
 from sss_canonical_ros.batch.manifest import Entry, Status, write_json_atomic
-from sss_canonical_ros.errors import SssCanonicalError
 from sss_canonical_ros.io.bags import INCOMPLETE_MARKER
 
 __all__ = [
@@ -110,25 +110,15 @@ def _this_worker() -> object | None:
 
 
 def _reporter(worker: object | None, task: InputTask) -> Callable[[int, int | None], None] | None:
-    """The replay's progress callback: an event to the client at most twice a second."""
+    """The child's progress (twice a second at most) as an event to the client."""
     if worker is None or not task.progress_topic:
         return None
-    last = 0.0
 
     def report(read: int, total: int | None) -> None:
-        nonlocal last
-        now = time.monotonic()
-        if now - last >= 0.5:
-            last = now
-            worker.log_event(task.progress_topic,  # type: ignore[attr-defined]
-                             {"name": task.name, "read": read, "total": total})
+        worker.log_event(task.progress_topic,  # type: ignore[attr-defined]
+                         {"name": task.name, "read": read, "total": total})
 
     return report
-
-
-def _one_line(e: BaseException) -> str:
-    text = " ".join(str(e).split())
-    return text if isinstance(e, SssCanonicalError) else f"{type(e).__name__}: {text}"
 
 
 def _place(partial: Path, final: Path, overwrite: bool) -> str:
@@ -153,10 +143,9 @@ def _place(partial: Path, final: Path, overwrite: bool) -> str:
 
 
 def run_input(task: InputTask) -> dict[str, object]:
-    """Replay ``task.source`` into ``OUTDIR/<name>/`` (bag and npz); returns its manifest entry
-    (as JSON). Never raises for a bad input: the entry says ``failed`` and why."""
-    from sss_canonical_ros.replay import ReplayIncomplete, replay
-
+    """Replay ``task.source`` into ``OUTDIR/<name>/`` (bag and npz) in a process of its own
+    (batch/child.py says why); returns its manifest entry (as JSON). Never raises for a bad
+    input: the entry says ``failed`` and why."""
     start = time.perf_counter()
     outdir = Path(task.outdir)
     worker = _this_worker()
@@ -164,26 +153,20 @@ def run_input(task: InputTask) -> dict[str, object]:
     entry = Entry(input=task.source, name=task.name, hash=task.hash, worker=address)
     partial = Path(tempfile.mkdtemp(prefix=f"{task.name}.partial-", dir=outdir))
     (partial / PARTIAL_MARK).write_text(json.dumps({"input": task.source, "hash": task.hash}))
-    summary = None
-    try:
-        summary = replay(task.source, partial / BAG, npz=partial / NPZ, params=task.params,
-                         ping_topic=task.ping_topic, altitude_topic=task.altitude_topic,
-                         xtf_pair=task.xtf_pair, progress=_reporter(worker, task))
-        entry.status = Status.OK
-    except ReplayIncomplete as e:
-        summary = e.summary
-        entry.status, entry.reason = Status.FAILED, _one_line(e)
-    except Exception as e:  # noqa: BLE001 - one input's failure must not stop the batch
-        entry.status, entry.reason = Status.FAILED, _one_line(e)
-    if summary is not None:
-        entry.pings_read, entry.pings_written = summary.pings_read, summary.pings_written
+    request = ReplayRequest(task.source, str(partial / BAG), str(partial / NPZ),
+                            params=dict(task.params), ping_topic=task.ping_topic,
+                            altitude_topic=task.altitude_topic, xtf_pair=task.xtf_pair)
+    result = replay_in_child(request, progress=_reporter(worker, task))
+    entry.status = Status.OK if result.ok else Status.FAILED
+    entry.reason = result.reason
+    entry.pings_read, entry.pings_written = result.pings_read, result.pings_written
     entry.seconds = time.perf_counter() - start
-    if not (partial / BAG).exists():
-        shutil.rmtree(partial, ignore_errors=True)  # nothing written: nothing to keep
+    if not result.summarised or not (partial / BAG).exists():
+        # Nothing written, or a child that died mid-file: nothing that could count as done.
+        shutil.rmtree(partial, ignore_errors=True)
         return entry.to_json()
     entry.output = task.name
-    write_json_atomic(partial / DONE, {**entry.to_json(),
-                                       "summary": summary.lines() if summary else []})
+    write_json_atomic(partial / DONE, {**entry.to_json(), "summary": result.lines})
     why = _place(partial, outdir / task.name, task.overwrite)
     if why:
         shutil.rmtree(partial, ignore_errors=True)
