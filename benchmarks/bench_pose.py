@@ -9,11 +9,16 @@ decision, and the transform with that roll (one beam pattern per side). Medians 
 ``--repeats`` rounds of ``--pings``, in CPU time of this process (less disturbed by other work
 on a shared machine than wall time).
 
-"new alt" gives every ping its own altitude (an interpolated altitude: the usual case live and
-in replay); "held alt" repeats one altitude (the node holds the newest between fixes), where
-the level transform reuses the whole geometry and the rolled one recomputes the beam per ping.
+"new" gives every ping its own altitude (replay interpolates between fixes; live, the first
+ping after each fix); "held" repeats one altitude (live, the pings between two altitude fixes:
+the node holds the newest) while the roll still changes, where the level transform reuses its
+whole geometry and the rolled one recomputes the beam for the new roll.
+
+Two tables: the transform alone (altitude from the topic, the fixed cos2 law) and the node's
+defaults (topic_then_sonar, whose sonar estimator runs on every ping, and the adaptive law).
 
     .venv/bin/python benchmarks/bench_pose.py [--repeats 9] [--pings 200]
+    .venv/bin/python benchmarks/bench_pose.py --altitude-source topic --law cos2   # one table
 """
 
 from __future__ import annotations
@@ -33,13 +38,14 @@ from sss_canonical_ros.core.pipeline import PingPipeline  # noqa: E402
 from sss_canonical_ros.core.pose import PoseBuffer  # noqa: E402
 
 SLANT_RANGE = 60.0
-#: altitude_source of both pipelines (--altitude-source).
+#: altitude_source and lambertian_law of both pipelines (the table being measured).
 ALTITUDE_SOURCE = "topic"
+LAW = "cos2"
 
 
 def _setup(n: int, pings: int, held: bool, rng: np.random.Generator):
     params = {"slant_resolution": SLANT_RANGE / n, "ground_resolution": 0.05,
-              "lambertian_law": "cos2", "altitude_source": ALTITUDE_SOURCE}
+              "lambertian_law": LAW, "altitude_source": ALTITUDE_SOURCE}
     rows = rng.integers(0, 65535, (pings, 2 * n)).astype(np.uint16)
     stamps = 100.0 + 0.1 * np.arange(pings) + 0.05  # between the 10 Hz fixes
     altitudes = AltitudeBuffer(max_age=1e9)
@@ -84,44 +90,58 @@ def _round(level_pipe, posed_pipe, rows, stamps, altitudes, poses, posed_first: 
     return level, posed
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeats", type=int, default=9, help="rounds per measurement (median)")
-    ap.add_argument("--pings", type=int, default=200, help="pings per round")
-    ap.add_argument("--altitude-source", default="topic",
-                    choices=("topic", "sonar", "topic_then_sonar"),
-                    help="altitude_source of both pipelines (default topic: the transform's "
-                    "cost alone; topic_then_sonar, the node's default, adds the sonar "
-                    "estimator to both)")
-    args = ap.parse_args()
-    global ALTITUDE_SOURCE
-    ALTITUDE_SOURCE = args.altitude_source
-    rng = np.random.default_rng(0)
-    print(f"per-ping core CPU time (decision + transform), {SLANT_RANGE:g} m slant range per side, "
-          f"0.05 m bins, law cos2, altitude_source {ALTITUDE_SOURCE}; "
-          f"median of {args.repeats} rounds of "
-          f"{args.pings} pings; load {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores "
-          f"(a machine shared with other work)")
+#: (what it is, altitude_source, lambertian_law) of each table, when none is chosen.
+READINGS = (
+    ("the transform alone", "topic", "cos2"),
+    ("the node's defaults", "topic_then_sonar", "adaptive"),
+)
+
+
+def _table(label: str, source: str, law: str, repeats: int, pings: int,
+           rng: np.random.Generator) -> None:
+    global ALTITUDE_SOURCE, LAW
+    ALTITUDE_SOURCE, LAW = source, law
+    print(f"\n{label}: altitude_source {source}, law {law}")
     header = (f"{'samples':>9} | {'altitude':>8} | {'level ms':>8} | {'pose+roll ms':>12} | "
               f"{'added':>7}")
     print(header)
     print("-" * len(header))
     for n in (1024, 2048, 4096, 8192):
         for held in (False, True):
-            params, rows, stamps, altitudes, poses = _setup(n, args.pings, held, rng)
+            params, rows, stamps, altitudes, poses = _setup(n, pings, held, rng)
             level_pipe, posed_pipe = PingPipeline(params), PingPipeline(params)
             _round(level_pipe, posed_pipe, rows[:2], stamps[:2], altitudes, poses, False)
             level_times, posed_times = [], []
-            for r in range(args.repeats):
+            for r in range(repeats):
                 level_s, posed_s = _round(level_pipe, posed_pipe, rows, stamps, altitudes,
                                           poses, posed_first=bool(r % 2))
                 level_times.append(level_s)
                 posed_times.append(posed_s)
-            level = float(np.median(level_times)) / args.pings
-            posed = float(np.median(posed_times)) / args.pings
+            level = float(np.median(level_times)) / pings
+            posed = float(np.median(posed_times)) / pings
             print(f"{'2x' + str(n):>9} | {'held' if held else 'new':>8} | {level * 1e3:8.3f} | "
                   f"{posed * 1e3:12.3f} | {100 * (posed / level - 1):+6.1f}%")
-    print("target: the pose and the per-side beam add <= 10 % per ping (new altitude)")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=9, help="rounds per measurement (median)")
+    ap.add_argument("--pings", type=int, default=200, help="pings per round")
+    ap.add_argument("--altitude-source", choices=("topic", "sonar", "topic_then_sonar"),
+                    help="one table with this altitude_source (default: two tables, the "
+                    "transform alone with topic and cos2, and the node's defaults)")
+    ap.add_argument("--law", default="cos2", help="lambertian_law with --altitude-source")
+    args = ap.parse_args()
+    rng = np.random.default_rng(0)
+    print(f"per-ping core CPU time (decision + transform), {SLANT_RANGE:g} m slant range per side, "
+          f"0.05 m bins; median of {args.repeats} rounds of {args.pings} pings; "
+          f"load {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    readings = READINGS if args.altitude_source is None else (
+        ("chosen", args.altitude_source, args.law),)
+    for label, source, law in readings:
+        _table(label, source, law, args.repeats, args.pings, rng)
+    print("\ntarget: the pose and the per-side beam add <= 10 % per ping with a new altitude "
+          "(interpolated between fixes, the usual case)")
 
 
 if __name__ == "__main__":

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import doctest
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -14,9 +16,16 @@ from sss_canonical_ros.core import (
     beam_k,
     beam_pattern_at_depression,
     canonicalize,
+    intensity,
     make_ground_grid,
 )
-from sss_canonical_ros.core.intensity import side_depressions
+from sss_canonical_ros.core.intensity import (
+    SINGLE_PRECISION_LIMIT,
+    beam_axis_coefficients,
+    inverse_sinc4,
+    side_axis_coefficients,
+    side_depressions,
+)
 
 FIXED_LAWS = ("none", "cos", "cos2", "cot")
 
@@ -78,6 +87,48 @@ def test_held_altitude_with_changing_roll_uses_each_roll():
     for roll in (0.0, 3.0, 3.0, -2.0, 0.0, np.nan, 4.5):
         row = rng.integers(0, 4000, 2048).astype(np.uint16)
         np.testing.assert_array_equal(t(row, 8.0, roll), CanonicalTransform(cfg)(row, 8.0, roll))
+
+
+def test_docstring_examples_of_the_beam_run():
+    failed, tried = doctest.testmod(intensity)
+    assert tried > 0 and failed == 0
+
+
+# Arguments anywhere in the beam, and a hair away from its nulls (x = j pi), where the single
+# precision sine would lose its relative accuracy and the double precision one takes over.
+_arguments = st.one_of(
+    st.floats(-60.0, 60.0),
+    st.builds(lambda j, e: j * np.pi + e, st.integers(-15, 15),
+              st.sampled_from([0.0, 1e-12, -1e-9, 1e-6, -1e-4, 1e-3, 0.05, -0.3])),
+)
+
+
+@settings(max_examples=300, deadline=None)
+@given(x=st.lists(_arguments, min_size=1, max_size=40))
+def test_inverse_sinc4_holds_double_precision_to_3e_6(x):
+    """1 / B = (x / sin x)^4 from the single precision sine where |x / sin x| <= 8 and the
+    double precision one elsewhere: 3e-6 relative of the float64 formula everywhere."""
+    xs = np.array(x)
+    got = inverse_sinc4(xs)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        want = np.where(xs == 0, 1.0, (xs / np.sin(xs)) ** 4)
+    assert got.dtype == np.float64 and got.shape == xs.shape
+    np.testing.assert_array_equal(np.isfinite(got), np.isfinite(want))
+    finite = np.isfinite(want)
+    assert np.all(np.abs(got[finite] / want[finite] - 1.0) <= 3e-6)
+    # Past the limit the values are the double precision formula's own.
+    far = finite & (np.abs(want) > SINGLE_PRECISION_LIMIT ** 4 * 1.01)
+    np.testing.assert_allclose(got[far], want[far], rtol=1e-12)
+
+
+def test_side_axis_coefficients_are_the_side_depressions_axes():
+    rolls = np.array([0.0, 5.0, -3.5, np.nan, 40.0])
+    np.testing.assert_array_equal(
+        side_axis_coefficients(30.0, rolls, 2.78),
+        beam_axis_coefficients(side_depressions(30.0, rolls), 2.78))
+    one = beam_axis_coefficients(np.array([[25.0]]), 2.0)[0, 0]
+    phi0 = np.radians(25.0)
+    np.testing.assert_allclose(one, [2.0 * np.cos(phi0), -2.0 * np.sin(phi0)])
 
 
 def test_side_depressions_follow_rep103():

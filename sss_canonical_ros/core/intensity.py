@@ -13,11 +13,15 @@ import numpy as np
 
 __all__ = [
     "HALF_POWER_SINC_ARGUMENT",
+    "SINGLE_PRECISION_LIMIT",
     "beam_k",
     "beam_pattern",
     "beam_pattern_at_depression",
     "inverse_beam_pattern",
-    "inverse_beam_pattern_sides",
+    "beam_axis_coefficients",
+    "inverse_beam_patterns",
+    "inverse_sinc4",
+    "side_axis_coefficients",
     "side_depressions",
     "inverse_lambertian",
     "lambertian",
@@ -72,6 +76,51 @@ def beam_pattern(
     return b
 
 
+#: Where ``|x / sin x|`` stays within this (1 / B <= 4096, 36 dB of correction) the sine is
+#: taken in single precision; beyond it, near a null of B, in double (:func:`inverse_sinc4`).
+SINGLE_PRECISION_LIMIT = 8.0
+
+
+def inverse_sinc4(x: np.ndarray) -> np.ndarray:
+    """``(x / sin x)^4`` of float64 ``x`` (any shape): 1 at 0, inf at a null; a new float64 array.
+
+    This is ``1 / B`` (docs/spec.md section 1) and the transform's costliest step per sample: a
+    float64 sine costs about 5 ns here, numpy's vectorised float32 sine a tenth of that. The
+    sine and the quotient are therefore taken in single precision wherever ``|x / sin x| <= 8``:
+    the relative error there is at most ``4 (2 + |x cot x|) 2^-24``, below 3e-6 (the argument's
+    rounding to float32, amplified by the slope of ``x / sin x``, dominates). Beyond it, near a
+    null of B, where that slope grows without bound, the samples are redone in double precision.
+
+    >>> x = np.array([0.0, 1.0, 2.5, np.pi, 4.0])
+    >>> q = inverse_sinc4(x)
+    >>> float(q[0]), bool(q[3] > 1e60)  # on the axis; at the first null (double precision)
+    (1.0, True)
+    >>> exact = (x[[1, 2, 4]] / np.sin(x[[1, 2, 4]])) ** 4
+    >>> bool(np.all(np.abs(q[[1, 2, 4]] / exact - 1) < 3e-6))
+    True
+    """
+    x32 = x.astype(np.float32)
+    q32 = np.sin(x32)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        np.divide(x32, q32, out=q32)
+    # min and max carry a NaN (0/0 at x = 0, a NaN input): the slow path then sorts it out.
+    fast = q32.size == 0 or (q32.max() <= SINGLE_PRECISION_LIMIT
+                             and q32.min() >= -SINGLE_PRECISION_LIMIT)
+    q32 *= q32
+    q32 *= q32
+    q = q32.astype(np.float64)
+    if not fast:
+        slow = ~(np.abs(np.sqrt(np.sqrt(q32))) <= SINGLE_PRECISION_LIMIT)
+        xs = x[slow]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            qs = xs / np.sin(xs)
+            qs[xs == 0] = 1.0  # B = 1 on the beam axis
+            qs *= qs
+            qs *= qs
+        q[slow] = qs
+    return q
+
+
 def inverse_beam_pattern(
     cos_theta: np.ndarray, sin_theta: np.ndarray, depression_deg: float, k: float
 ) -> np.ndarray:
@@ -79,14 +128,7 @@ def inverse_beam_pattern(
     phi0 = math.radians(depression_deg)
     x = cos_theta * (k * math.cos(phi0))
     x -= sin_theta * (k * math.sin(phi0))
-    zero = x == 0
-    q = np.sin(x)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        np.divide(x, q, out=q)
-    q[zero] = 1.0
-    q *= q
-    q *= q
-    return q
+    return inverse_sinc4(x)
 
 
 def side_depressions(depression_deg: float, roll_deg: np.ndarray) -> np.ndarray:
@@ -94,6 +136,9 @@ def side_depressions(depression_deg: float, roll_deg: np.ndarray) -> np.ndarray:
     starboard (docs/spec.md section 6.1; REP 103 roll, positive lowers starboard).
 
     A non-finite roll is taken as level.
+
+    >>> side_depressions(30.0, np.array([5.0, np.nan])).tolist()
+    [[25.0, 35.0], [30.0, 30.0]]
     """
     roll: np.ndarray = np.asarray(roll_deg, dtype=np.float64).reshape(-1)
     if not np.isfinite(roll).all():
@@ -104,37 +149,57 @@ def side_depressions(depression_deg: float, roll_deg: np.ndarray) -> np.ndarray:
     return out
 
 
-def inverse_beam_pattern_sides(
-    cos_theta: np.ndarray, sin_theta: np.ndarray, depressions_deg: np.ndarray, k: float
-) -> np.ndarray:
-    """``1 / B`` per side: ``(N, n)`` direction cosines and ``(N, 2)`` beam-axis depressions
-    (:func:`side_depressions`) -> ``(N, 2, n)``; inf at a null of B."""
-    n_pings, width = cos_theta.shape
-    x = np.empty((n_pings, 2, width))
-    q = np.empty((n_pings, 2, width))
-    # x = k sin(phi - phi0) per side, built in place (this runs once per rolled ping).
-    # The same coefficients for a batch and for its pings one by one: the same bits.
-    phi0 = np.radians(depressions_deg)
-    a = k * np.cos(phi0)
-    b = k * np.sin(phi0)
-    if n_pings == 1:  # the node's case: no broadcasting over a batch axis
-        for side in (0, 1):
-            np.multiply(cos_theta[0], float(a[0, side]), out=x[0, side])
-            np.multiply(sin_theta[0], float(b[0, side]), out=q[0, side])
-    else:
-        np.multiply(cos_theta[:, np.newaxis, :], a[:, :, np.newaxis], out=x)
-        np.multiply(sin_theta[:, np.newaxis, :], b[:, :, np.newaxis], out=q)
-    x -= q
-    np.sin(x, out=q)
-    # sin x is 0 only at x = 0 (B = 1 there) and at the nulls (1 / B = inf, kept).
-    zero = (x == 0) if not q.all() else None
-    with np.errstate(divide="ignore", invalid="ignore"):
-        np.divide(x, q, out=q)
-    if zero is not None:
-        q[zero] = 1.0
-    q *= q
-    q *= q
-    return q
+def beam_axis_coefficients(depressions_deg: np.ndarray, k: float) -> np.ndarray:
+    """``(..., 2)`` rows ``k (cos phi0, -sin phi0)`` of beam axes depressed by ``phi0`` (deg):
+    dotted with a sample's direction cosines ``(cos_theta, sin_theta)`` they give the beam's
+    argument ``x = k sin(phi - phi0)`` (:func:`inverse_beam_patterns`).
+
+    In plain floats, one axis at a time: for the one or two axes of a ping that is several
+    times cheaper than numpy's calls, and a batch gets the very same bits as its pings.
+
+    >>> beam_axis_coefficients(np.array([[90.0, 0.0]]), 2.0).round(12).tolist()
+    [[[0.0, -2.0], [2.0, -0.0]]]
+    """
+    d = np.asarray(depressions_deg, dtype=np.float64)
+    rows = [(k * math.cos(p), -k * math.sin(p)) for p in map(math.radians, d.ravel().tolist())]
+    return np.array(rows, dtype=np.float64).reshape(d.shape + (2,))
+
+
+def side_axis_coefficients(depression_deg: float, roll_deg: np.ndarray, k: float) -> np.ndarray:
+    """``(N, 2, 2)``: :func:`beam_axis_coefficients` of :func:`side_depressions` (port
+    ``phi0 - roll``, starboard ``phi0 + roll``; a non-finite roll is level), in one pass.
+
+    >>> c = side_axis_coefficients(30.0, np.array([5.0, np.nan]), 2.78)
+    >>> bool(np.array_equal(c, beam_axis_coefficients(
+    ...     side_depressions(30.0, np.array([5.0, np.nan])), 2.78)))
+    True
+    """
+    rows = []
+    for r in np.asarray(roll_deg, dtype=np.float64).ravel().tolist():
+        r = r if math.isfinite(r) else 0.0
+        for p in (math.radians(depression_deg - r), math.radians(depression_deg + r)):
+            rows.append((k * math.cos(p), -k * math.sin(p)))
+    return np.array(rows, dtype=np.float64).reshape(-1, 2, 2)
+
+
+def inverse_beam_patterns(directions: np.ndarray, coefficients: np.ndarray) -> np.ndarray:
+    """``1 / B`` about each beam axis: the samples' direction cosines ``(N, 2, n)``
+    (``[:, 0]`` cos_theta, ``[:, 1]`` sin_theta) and ``(N or 1, S, 2)`` axis coefficients
+    (:func:`beam_axis_coefficients`; S = 1 level, 2 per side) -> ``(N, S, n)``; inf at a null.
+
+    The arguments of every axis come from one matrix product (``x = K @ directions``, a
+    product per ping, so a batch and its pings one by one give the same bits).
+
+    >>> theta = np.radians([10.0, 60.0, 80.0])
+    >>> d = np.stack([np.cos(theta), np.sin(theta)])[np.newaxis]
+    >>> level = inverse_beam_patterns(d, beam_axis_coefficients(np.array([[30.0]]), 2.78))
+    >>> rolled = inverse_beam_patterns(d, beam_axis_coefficients(np.array([[25.0, 35.0]]), 2.78))
+    >>> level.shape, rolled.shape
+    ((1, 1, 3), (1, 2, 3))
+    >>> bool(np.allclose(level[0, 0], inverse_beam_pattern(d[0, 0], d[0, 1], 30.0, 2.78)))
+    True
+    """
+    return inverse_sinc4(np.matmul(coefficients, directions))
 
 
 def inverse_lambertian(

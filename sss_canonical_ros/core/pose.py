@@ -33,7 +33,7 @@ heading ``psi`` and the column's signed across-track offset ``o`` (port negative
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -60,9 +60,12 @@ NO_POSE = "no_pose"
 STALE_POSE = "stale_pose"
 
 
-@dataclass(frozen=True)
-class Pose:
-    """Position (m, in the pose's frame or projection) and attitude (deg) of the vehicle."""
+class Pose(NamedTuple):
+    """Position (m, in the pose's frame or projection) and attitude (deg) of the vehicle.
+
+    A named tuple rather than a frozen dataclass: one is built for every ping, and a tuple is
+    made in a third of the time.
+    """
 
     x: float
     y: float
@@ -79,8 +82,7 @@ class Pose:
 NAN_POSE = Pose(math.nan, math.nan, math.nan, math.nan, math.nan)
 
 
-@dataclass(frozen=True)
-class PoseLookup:
+class PoseLookup(NamedTuple):
     """The answer for one ping: ``pose`` (NaN fields unless ``ok``), ``reason``, ``age`` (s)."""
 
     pose: Pose

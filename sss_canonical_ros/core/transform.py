@@ -20,11 +20,11 @@ from sss_canonical_ros.core.geometry import (
     make_ground_grid,
 )
 from sss_canonical_ros.core.intensity import (
+    beam_axis_coefficients,
     beam_k,
-    inverse_beam_pattern,
-    inverse_beam_pattern_sides,
+    inverse_beam_patterns,
     inverse_lambertian,
-    side_depressions,
+    side_axis_coefficients,
 )
 from sss_canonical_ros.core.resample import Pieces, bin_means
 from sss_canonical_ros.errors import GridError
@@ -79,7 +79,8 @@ class _Footing:
     Per-sample arrays are ``(N, k1 - k0)``.
     """
 
-    cos_t: np.ndarray
+    directions: np.ndarray  # (N, 2, k1 - k0): cos_theta, sin_theta (the beam's matrix product)
+    cos_t: np.ndarray  # views into directions
     sin_t: np.ndarray
     inv_law: np.ndarray | None  # 1 / L(theta), None for the law "none"
     seafloor: np.ndarray  # bool: the sample centre lies beyond the altitude
@@ -193,6 +194,7 @@ class CanonicalTransform:
             raise TypeError(f"config must be a CanonicalConfig, got {type(config).__name__}")
         self._config = config
         self._k = beam_k(config.beam_width_deg)
+        self._level_axis = beam_axis_coefficients(np.array([[config.depression_deg]]), self._k)
         self._tan_nadir = math.tan(math.radians(config.nadir_angle_deg))
         self._cos_nadir = math.cos(math.radians(config.nadir_angle_deg))
         self._beam_nulls = config.beam_correction and self._k >= math.pi
@@ -382,8 +384,11 @@ class CanonicalTransform:
 
         centres = slant.centres[k0:k1]
         inv_centres = slant.inv_centres[k0:k1]
-        cos_t = h * inv_centres
-        sin_t = np.maximum(slant.centres2[k0:k1] - h2, 0.0)
+        directions = np.empty((h.shape[0], 2, k1 - k0))
+        cos_t, sin_t = directions[:, 0], directions[:, 1]
+        np.multiply(h, inv_centres, out=cos_t)
+        np.subtract(slant.centres2[k0:k1], h2, out=sin_t)
+        np.maximum(sin_t, 0.0, out=sin_t)
         np.sqrt(sin_t, out=sin_t)
         sin_t *= inv_centres
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
@@ -394,38 +399,34 @@ class CanonicalTransform:
         # footprint clipped at g_min is empty unless G(h + dr/2) > g_min.
         dr = cfg.slant_resolution
         water = bool(((centres[0] <= h) & (dr * (h + 0.25 * dr) > g_lo * g_lo)).any())
-        return _Footing(cos_t=cos_t, sin_t=sin_t, inv_law=inv_law, seafloor=centres > h,
-                        water=water, pieces=Pieces.cut(foot, self._grid_edges))
+        return _Footing(directions=directions, cos_t=cos_t, sin_t=sin_t, inv_law=inv_law,
+                        seafloor=centres > h, water=water,
+                        pieces=Pieces.cut(foot, self._grid_edges))
 
     def _beam_geometry(self, footing: _Footing, masks: bool,
                        rolls: np.ndarray | None) -> _Geometry:
         """The footing with the beam pattern: one for both sides when level (``rolls`` None),
         else one per side about the rolled beam axes (docs/spec.md section 6.1)."""
         cfg = self._config
-        cos_t, sin_t, inv_law = footing.cos_t, footing.sin_t, footing.inv_law
-        per_side = rolls is not None and cfg.beam_correction
+        inv_law = footing.inv_law
+        law = None if inv_law is None else inv_law[:, np.newaxis]  # (N, 1, n): both sides
         # factor = 1 / (B L): a null of B or L (an infinite factor) cannot be divided out.
+        # 1 / B alone is only wanted for the stages (masks): otherwise the factor takes its place.
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             if not cfg.beam_correction:
                 inv_beam = None
-            elif rolls is not None:  # per side
-                inv_beam = inverse_beam_pattern_sides(
-                    cos_t, sin_t, side_depressions(cfg.depression_deg, rolls), self._k)
             else:
-                inv_beam = inverse_beam_pattern(cos_t, sin_t, cfg.depression_deg, self._k)
+                axes = (self._level_axis if rolls is None else
+                        side_axis_coefficients(cfg.depression_deg, rolls, self._k))
+                inv_beam = inverse_beam_patterns(footing.directions, axes)  # (N, 1 or 2, n)
             if inv_beam is None:
-                factor = np.ones_like(cos_t) if inv_law is None else inv_law.copy()
-            elif inv_law is None:
-                factor = inv_beam.copy()
-            elif per_side and not masks:
-                # 1 / B alone is only wanted for the stages: the factor takes its place.
-                factor = np.multiply(inv_beam, inv_law[:, np.newaxis], out=inv_beam)
+                factor = np.ones_like(footing.directions[:, :1]) if law is None else law.copy()
+            elif law is None:
+                factor = inv_beam.copy() if masks else inv_beam
             else:
-                factor = inv_beam * (inv_law[:, np.newaxis] if per_side else inv_law)
+                factor = np.multiply(inv_beam, law, out=None if masks else inv_beam)
         if inv_beam is None:
-            inv_beam = np.ones_like(cos_t)
-        if not per_side:  # (N, k) -> (N, 1, k): one geometry for both sides
-            factor, inv_beam = factor[:, np.newaxis], inv_beam[:, np.newaxis]
+            inv_beam = np.ones_like(footing.directions[:, :1])
         seafloor = footing.seafloor[:, np.newaxis]
         if masks or self._beam_nulls or footing.water:
             defined = seafloor & (factor < np.inf) if self._beam_nulls else seafloor
