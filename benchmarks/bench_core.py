@@ -88,7 +88,8 @@ def main() -> None:
     print(header)
     print("-" * len(header))
     for n in sizes:
-        cfg = CanonicalConfig(slant_resolution=SLANT_RANGE / n, ground_resolution=GROUND_RESOLUTION)
+        cfg = CanonicalConfig(slant_resolution=SLANT_RANGE / n, ground_resolution=GROUND_RESOLUTION,
+                              lambertian_law="cos2")  # the law the loop baseline writes out
         transform = CanonicalTransform(cfg)
         rows = rng.integers(0, 65535, (batch, 2 * n)).astype(np.uint16)
         alts = rng.uniform(5.0, 15.0, batch)
