@@ -174,12 +174,14 @@ def side_axis_coefficients(depression_deg: float, roll_deg: np.ndarray, k: float
     ...     side_depressions(30.0, np.array([5.0, np.nan])), 2.78)))
     True
     """
+    rolls = roll_deg.tolist() if isinstance(roll_deg, np.ndarray) else list(roll_deg)
     rows = []
-    for r in np.asarray(roll_deg, dtype=np.float64).ravel().tolist():
+    for r in rolls:
         r = r if math.isfinite(r) else 0.0
-        for p in (math.radians(depression_deg - r), math.radians(depression_deg + r)):
-            rows.append((k * math.cos(p), -k * math.sin(p)))
-    return np.array(rows, dtype=np.float64).reshape(-1, 2, 2)
+        port, starboard = math.radians(depression_deg - r), math.radians(depression_deg + r)
+        rows.append(((k * math.cos(port), -k * math.sin(port)),
+                     (k * math.cos(starboard), -k * math.sin(starboard))))
+    return np.array(rows, dtype=np.float64)
 
 
 def inverse_beam_patterns(directions: np.ndarray, coefficients: np.ndarray) -> np.ndarray:

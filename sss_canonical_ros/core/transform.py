@@ -149,7 +149,9 @@ def _as_rolls(roll: object, n_pings: int) -> np.ndarray | None:
     if isinstance(roll, (float, int, np.floating, np.integer)) and not isinstance(roll, bool):
         # One ping's roll, the node's case: no array work for a level ping.
         r0 = float(roll)
-        return np.full(n_pings, r0) if math.isfinite(r0) and r0 != 0.0 else None
+        if not math.isfinite(r0) or r0 == 0.0:
+            return None
+        return np.array([r0]) if n_pings == 1 else np.full(n_pings, r0)
     if _is_bad_type(roll):
         raise ValueError(f"roll must be a number or an (N,) array of degrees, got {roll!r}")
     r = np.asarray(roll, dtype=np.float64)
