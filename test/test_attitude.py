@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import doctest
-
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -16,7 +14,6 @@ from sss_canonical_ros.core import (
     beam_k,
     beam_pattern_at_depression,
     canonicalize,
-    intensity,
     make_ground_grid,
 )
 from sss_canonical_ros.core.intensity import (
@@ -87,11 +84,6 @@ def test_held_altitude_with_changing_roll_uses_each_roll():
     for roll in (0.0, 3.0, 3.0, -2.0, 0.0, np.nan, 4.5):
         row = rng.integers(0, 4000, 2048).astype(np.uint16)
         np.testing.assert_array_equal(t(row, 8.0, roll), CanonicalTransform(cfg)(row, 8.0, roll))
-
-
-def test_docstring_examples_of_the_beam_run():
-    failed, tried = doctest.testmod(intensity)
-    assert tried > 0 and failed == 0
 
 
 # Arguments anywhere in the beam, and a hair away from its nulls (x = j pi), where the single

@@ -180,17 +180,6 @@ def test_summaries_are_aligned_name_value_lines(name, names, line, xtf_path, sim
     assert any(line in x for x in lines)
 
 
-def test_doctests_of_the_table_and_interface_modules():
-    import doctest
-
-    from sss_canonical_ros.render import table
-    from sss_canonical_ros.ros import interface
-
-    for module in (table, interface):
-        result = doctest.testmod(module)
-        assert result.attempted > 0 and result.failed == 0, module.__name__
-
-
 def test_table_right_aligns_numbers_and_refuses_ragged_rows():
     from sss_canonical_ros.render.table import table
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import doctest
 import math
 import warnings
 from pathlib import Path
@@ -13,7 +12,6 @@ import pytest
 
 from sss_canonical_ros.core.pose import angles_to_quaternion
 from sss_canonical_ros.errors import PingFormatError
-from sss_canonical_ros.io import navigation
 from sss_canonical_ros.io.navigation import (
     ODOMETRY,
     POSE_STAMPED,
@@ -25,10 +23,6 @@ from sss_canonical_ros.io.navigation import (
 from sss_canonical_ros.io.xtf import read_xtf
 
 XTF = Path(__file__).parent / "data" / "xtf" / "scotsman-iver2.xtf"
-
-
-def test_docstring_examples_run():
-    assert doctest.testmod(navigation).failed == 0
 
 
 def test_utm_known_point():

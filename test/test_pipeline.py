@@ -3,14 +3,13 @@ and the proof that every adapter takes its decision (replay and map-keypoints ag
 
 from __future__ import annotations
 
-import doctest
 import math
 
 import numpy as np
 import pytest
 
 from sss_canonical_ros.commands.map_keypoints import ping_geometry
-from sss_canonical_ros.core import CanonicalConfig, CanonicalTransform, enums, pipeline, stamped
+from sss_canonical_ros.core import CanonicalConfig, CanonicalTransform
 from sss_canonical_ros.core.altitude import AltitudeLookup
 from sss_canonical_ros.core.enums import AltitudeSource
 from sss_canonical_ros.core.pipeline import PingPipeline, TransformSet
@@ -26,12 +25,6 @@ def _ping(n: int = 400, altitude: float = 5.0, dr: float = 0.05) -> np.ndarray:
     side = np.where(r < altitude, 2.0, 200.0)
     side[:3] = 4000.0  # the transmit pulse
     return np.concatenate([side[::-1], side]).astype(np.float32)
-
-
-def test_docstring_examples_run():
-    for module in (pipeline, enums, stamped):
-        failed, tried = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
-        assert tried > 0 and failed == 0, module.__name__
 
 
 def test_slant_resolution_is_the_parameter_when_given_else_the_input_s_else_the_default():

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import doctest
 import math
 
 import numpy as np
@@ -10,7 +9,6 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from sss_canonical_ros.core import pose as pose_module
 from sss_canonical_ros.core.pose import (
     NO_POSE,
     OK,
@@ -20,10 +18,6 @@ from sss_canonical_ros.core.pose import (
     column_world_positions,
     quaternion_to_angles,
 )
-
-
-def test_docstring_examples_run():
-    assert doctest.testmod(pose_module).failed == 0
 
 
 def test_heading_interpolates_across_north():

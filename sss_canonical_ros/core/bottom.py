@@ -263,9 +263,18 @@ class SonarAltitudeEstimator:
         max_hold: pings an estimate is held when a ping gives none.
         relock_after: pings without an accepted return after which the track starts afresh.
 
-    >>> est = SonarAltitudeEstimator(config)
-    >>> a = est(display_row, pitch_deg=0.0)   # SonarAltitude; a.altitude in m or NaN
-    >>> est.calibrate(recorded_altitude)       # optional: where a recorded altitude exists
+    >>> from sss_canonical_ros.core import CanonicalConfig
+    >>> est = SonarAltitudeEstimator(CanonicalConfig(slant_resolution=0.05,
+    ...                                              ground_resolution=0.05))
+    >>> r = (np.arange(400) + 0.5) * 0.05       # each sample's slant range, m
+    >>> side = np.where(r < 5.0, 2.0, 200.0)    # dark water column, the floor from 5 m
+    >>> side[:3] = 4000.0                       # the transmit pulse
+    >>> a = est(np.concatenate([side[::-1], side]), pitch_deg=0.0)   # a display row
+    >>> a.reason, a.first_return, a.kind.value
+    ('ok', (5.025, 5.025), 'beam_edge')
+    >>> round(a.altitude, 2)   # the first return is the beam's lower edge, not nadir
+    4.35
+    >>> est.calibrate(5.0)     # optional: where a recorded altitude exists
     """
 
     def __init__(

@@ -182,9 +182,17 @@ class CanonicalTransform:
     the samples whose footprints can reach the grid's valid part are worked on: the nadir zone
     and slant ranges beyond the grid are skipped before any per-sample work.
 
-    >>> t = CanonicalTransform(CanonicalConfig(slant_resolution=0.03, ground_resolution=0.05))
-    >>> row = t(raw_row, altitude)          # (2n,) -> (2m,) float32
-    >>> row = t(raw_row, altitude, roll=2.5)  # the vehicle's roll, deg (docs/spec.md 6.1)
+    >>> t = CanonicalTransform(CanonicalConfig(slant_resolution=0.03, ground_resolution=0.05,
+    ...                                        lambertian_law="cos2"))
+    >>> raw_row = np.full(2 * 1000, 500, dtype=np.uint16)    # 2 x 1000 samples, 30 m a side
+    >>> row = t(raw_row, 6.0)               # (2n,) -> (2m,) float32, altitude 6 m
+    >>> row.shape, row.dtype
+    ((1200,), dtype('float32'))
+    >>> rolled = t(raw_row, 6.0, roll=2.5)  # the vehicle's roll, deg (docs/spec.md 6.1)
+    >>> def mirrored(r):                    # port (far to near) is starboard reversed
+    ...     return bool(np.allclose(r[:600][::-1], r[600:], equal_nan=True))
+    >>> mirrored(row), mirrored(rolled)     # level: both sides alike; rolled: each its beam
+    (True, False)
 
     With a roll (REP 103, positive lowers starboard) the beam pattern is taken per side about
     ``depression_deg - roll`` (port) and ``depression_deg + roll`` (starboard); the incidence,

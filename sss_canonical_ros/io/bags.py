@@ -23,13 +23,20 @@ empty folder. A regular file, a symlink, a folder with any other file or a sub-f
 ``NOTES.txt``, ``thesis.tex``, ``figures/``) is refused with the reason and left untouched.
 Write errors (a full disk) become a one-line :class:`~sss_canonical_ros.errors.BagError`.
 
+>>> import tempfile
+>>> import numpy as np
+>>> from pathlib import Path
 >>> from sss_canonical_ros.io.bags import BagWriter
 >>> from sss_canonical_ros.io.pings import canonical_image_fields
->>> with BagWriter("out_bag", overwrite=False) as bag:
-...     bag.write_image("/sss/raw", log_time_ns, stamp_ns, "sss", fields)  # fields: a dict of
-...     # height, width, encoding, is_bigendian, step, data (io/pings.py helpers make them)
-...     bag.write_float32("/altitude", log_time_ns, 4.7)
-...     bag.write("/any", "std_msgs/msg/Float64", message, log_time_ns)  # any typestore message
+>>> path = Path(tempfile.mkdtemp()) / "out_bag"
+>>> fields = canonical_image_fields(np.zeros(8, np.float32))   # height, width, encoding, ...
+>>> with BagWriter(path, overwrite=False) as bag:
+...     bag.write_image("/sss/canonical", 1_000, 1_000, "sss", fields)
+...     bag.write_float32("/altitude", 1_000, 4.7)
+...     bag.write("/depth", "std_msgs/msg/Float64",                 # any typestore message
+...               bag.make("std_msgs/msg/Float64", data=12.5), 1_000)
+>>> (path / "metadata.yaml").is_file()
+True
 
 Signatures::
 

@@ -9,10 +9,16 @@ to the raw encoding. The lines may head anywhere in the world and the vehicle ma
 tilts each side's beam) and pitch; the bags carry its pose on /odom, truth/ its track (and with
 ``bin_truth`` every canonical bin's world position; docs/pose.md). Deterministic for a seed.
 
+>>> import tempfile
+>>> from pathlib import Path
 >>> from sss_canonical_ros.sim import SurveyOptions, simulate_survey, write_survey
->>> survey = simulate_survey(SurveyOptions(lines=3, pings=500, samples=1024, seed=1))
->>> survey.lines[0].raw.shape, survey.lines[0].altitudes.shape   # (500, 2048), (500,)
->>> write_survey(survey, "sim_out")     # bags, params.yaml, map, ground truth, patch pairs
+>>> survey = simulate_survey(SurveyOptions(lines=2, pings=50, samples=256, seed=1))
+>>> survey.lines[0].raw.shape, survey.lines[0].altitudes.shape
+((50, 512), (50,))
+>>> out = Path(tempfile.mkdtemp()) / "sim"
+>>> _ = write_survey(survey, out)   # bags, params.yaml, map, ground truth, patch pairs
+>>> sorted(p.name for p in (out / "bags").iterdir())
+['line_0', 'line_1']
 """
 
 from sss_canonical_ros.sim.options import ALTITUDE_PROFILES, ENCODINGS, SurveyOptions

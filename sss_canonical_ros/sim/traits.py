@@ -15,7 +15,8 @@ sonar should find:
 - :func:`downsample`, :func:`quantise`: fewer samples, 1- or 2-byte samples.
 
 >>> import numpy as np
->>> rows = np.full((2, 200), 10.0); rows[:, 60:140] = 1000.0    # floor from 40 samples out
+>>> rows = np.full((2, 200), 10.0)
+>>> rows[:, :60] = rows[:, 140:] = 1000.0      # the floor from sample 40 out on both sides
 >>> out = nadir_echo(rows, np.array([2.0, 2.0]), slant_resolution=0.05, seed=0)
 >>> bool(out[0, 100 + 40] > 3000)   # starboard sample 40 (r = 2.0 m) holds the spike
 True
