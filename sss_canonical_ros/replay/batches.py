@@ -59,12 +59,17 @@ class BatchWriter:
         self._jobs = jobs
         self._pool = None
         if jobs > 1:
+            import multiprocessing
             import os
             from concurrent.futures import ProcessPoolExecutor
 
             # Workers ignore the stop signals (this process drains them) and die with it.
+            # Spawned, not forked: this process may run threads (the progress bar's monitor); a
+            # fork can copy a lock one of them holds (Python 3.12 warns of it); a forkserver
+            # would make the server, not this process, the workers' parent.
             self._pool = ProcessPoolExecutor(max_workers=jobs, initializer=worker_init,
-                                             initargs=(os.getpid(),))
+                                             initargs=(os.getpid(),),
+                                             mp_context=multiprocessing.get_context("spawn"))
         self._inflight: deque = deque()
         self._batch: list[SurveyPing] = []
         self._key: tuple | None = None
