@@ -136,16 +136,14 @@ def bin_means(
     values: np.ndarray,
     pieces: Pieces,
     bin_width: float,
-    factor: np.ndarray | None = None,
     counted: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Overlap-weighted mean of ``values`` (times ``factor``) in every bin.
+    """Overlap-weighted mean of ``values`` in every bin.
 
     Args:
         values: ``(N, S, n)`` intensity per side, near to far.
         pieces: where the footprints fall among the bins (:meth:`Pieces.cut`).
         bin_width: nominal bin width, m, for the coverage threshold.
-        factor: ``(N, 1 or S, n)`` per-sample multiplier applied before averaging, or None.
         counted: None when every sample counts (the cover is then the bins' length inside the
             footprints' span); else ``(N, 1 or S, n)`` bool: only those samples count, and
             ``values`` elsewhere are ignored (they may be NaN).
@@ -160,9 +158,6 @@ def bin_means(
         cover = _bin_sums(counted.astype(np.float64), tail, head, pieces)
     else:
         cover = pieces.cover[:, np.newaxis]
-    if factor is not None:
-        tail = tail * factor
-        head = head * _gather(factor, pieces)
     total = _bin_sums(values, tail, head, pieces)
     with np.errstate(divide="ignore", invalid="ignore"):
         means = total / cover

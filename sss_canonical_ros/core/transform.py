@@ -327,15 +327,14 @@ class CanonicalTransform:
                 if not finite.all():
                     # Non-finite samples carry no weight: per-side masks for this chunk.
                     counted = finite if counted is None else finite & counted
-            if self._adaptive is None and not stages:
-                values, factor = sides, geo.factor  # the factor goes into the piece weights
-            else:
-                corrected = self._corrected(sides, geo)
-                if self._adaptive is not None:
-                    corrected = self._adaptive.normalise(
-                        corrected, a, slant.centres[k0:k1], grid.max_ground_range)
-                values, factor = corrected, None
-            means = bin_means(values, geo.pieces, grid.resolution, factor=factor, counted=counted)
+            # The factor multiplies the samples, not the piece weights: with a roll it has a
+            # row per side, and the weights would then be gathered per side at every bin.
+            # The stages keep the samples for the beam-corrected image: a copy then.
+            corrected = self._corrected(sides, geo, in_place=not stages)
+            if self._adaptive is not None:
+                corrected = self._adaptive.normalise(
+                    corrected, a, slant.centres[k0:k1], grid.max_ground_range)
+            means = bin_means(corrected, geo.pieces, grid.resolution, counted=counted)
             sides_to_display(means, out=out[lo:hi])
             if stages:
                 assert beam is not None and angle is not None
@@ -349,9 +348,11 @@ class CanonicalTransform:
                                  out=angle[lo:hi])
         return out, beam, angle
 
-    def _corrected(self, sides: np.ndarray, geo: _Geometry) -> np.ndarray:
-        """``(N, 2, n)`` slant-range intensity corrected for beam and incidence angle."""
-        return sides * geo.factor
+    def _corrected(self, sides: np.ndarray, geo: _Geometry, in_place: bool = False
+                   ) -> np.ndarray:
+        """``(N, 2, n)`` slant-range intensity corrected for beam and incidence angle
+        (``sides`` itself with ``in_place``)."""
+        return np.multiply(sides, geo.factor, out=sides if in_place else None)
 
     def _geometry(
         self, alts: np.ndarray, slant: _SlantCache, k0: int, k1: int, masks: bool = False,
