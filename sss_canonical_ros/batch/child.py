@@ -32,7 +32,6 @@ import tempfile
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import IO
 
 __all__ = ["ChildResult", "ReplayRequest", "replay_in_child"]
@@ -67,11 +66,6 @@ class ChildResult:
     """The replay returned a summary (also for a replay that failed part-way)."""
 
 
-def _package_path() -> str:
-    """The folder holding this package, so the child imports the very same code."""
-    return str(Path(__file__).resolve().parents[2])
-
-
 def replay_in_child(request: ReplayRequest,
                     progress: Callable[[int, int | None], None] | None = None) -> ChildResult:
     """Run ``request`` in a new Python process; ``progress(read, total)`` as it reports.
@@ -82,9 +76,9 @@ def replay_in_child(request: ReplayRequest,
     >>> r.ok, "nonexistent" in r.reason
     (False, True)
     """
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join(p for p in (_package_path(), env.get("PYTHONPATH"))
-                                        if p)
+    # The worker's own import path, in its order (stdlib before site-packages), so the child
+    # imports the very same code whether the package is installed, editable or on a path.
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
     read_fd, write_fd = os.pipe()
     with tempfile.TemporaryFile() as stderr:
         try:
