@@ -318,7 +318,8 @@ def test_a_replay_process_killed_mid_file_fails_its_input_alone(long_bag, tmp_pa
     def kill_mid_file() -> None:
         def writing():
             kids = _children(os.getpid())
-            return kids if kids and list(out.glob("line_0.partial-*/canonical")) else []
+            open_bags = list(out.glob(f"line_0.partial-*/canonical/{INCOMPLETE_MARKER}"))
+            return kids if kids and open_bags else []
         kids = _wait_for(writing)
         os.kill(kids[0], signal.SIGKILL)
         killed.append(kids[0])
@@ -348,7 +349,9 @@ def test_the_replay_process_dies_with_its_worker(long_bag, tmp_path):
         worker.stdin.write(pickle.dumps(ReplayRequest(str(src), str(bag),
                                                       str(tmp_path / NPZ), params=params)))
         worker.stdin.close()
-        kids = _wait_for(lambda: _children(worker.pid) if bag.exists() else [])
+        # Caught writing: its bag open (the marker is there until the bag is closed).
+        kids = _wait_for(lambda: _children(worker.pid)
+                         if (bag / INCOMPLETE_MARKER).exists() else [])
         worker.kill()
         worker.wait()
         _wait_for(lambda: _gone(kids[0]), timeout=5.0)
@@ -356,4 +359,5 @@ def test_the_replay_process_dies_with_its_worker(long_bag, tmp_path):
         if worker.poll() is None:
             worker.kill()
             worker.wait()
-    assert (bag / INCOMPLETE_MARKER).exists()  # it was stopped mid-file, not finished
+    # Stopped mid-file, not finished: the bag was never closed.
+    assert (bag / INCOMPLETE_MARKER).exists() and not (bag / "metadata.yaml").exists()
