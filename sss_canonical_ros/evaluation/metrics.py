@@ -103,9 +103,9 @@ def kl_divergence(h1: np.ndarray, h2: np.ndarray, eps: float = KL_EPSILON) -> fl
 def opencv_histogram(image8: np.ndarray, bins: int = 256) -> np.ndarray:
     """Counts ``(bins,)`` of a uint8 image as ``cv2.calcHist([image8], [0], None, [bins],
     [0, 255])`` gives them (value 255 is beyond the range and left out)."""
-    v = np.asarray(image8).ravel().astype(np.int64)
-    v = v[v < 255]
-    return np.bincount(v * bins // 255, minlength=bins).astype(np.float64)
+    values = np.asarray(image8).ravel().astype(np.int64)
+    inside = values[values < 255]
+    return np.bincount(inside * bins // 255, minlength=bins).astype(np.float64)
 
 
 def chi_square_alt(h1: np.ndarray, h2: np.ndarray) -> float:
