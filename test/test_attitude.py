@@ -20,7 +20,6 @@ from sss_canonical_ros.core.intensity import (
     SINGLE_PRECISION_LIMIT,
     beam_axis_coefficients,
     inverse_sinc4,
-    side_axis_coefficients,
     side_depressions,
 )
 
@@ -113,14 +112,12 @@ def test_inverse_sinc4_holds_double_precision_to_3e_6(x):
     np.testing.assert_allclose(got[far], want[far], rtol=1e-12)
 
 
-def test_side_axis_coefficients_are_the_side_depressions_axes():
-    rolls = np.array([0.0, 5.0, -3.5, np.nan, 40.0])
-    np.testing.assert_array_equal(
-        side_axis_coefficients(30.0, rolls, 2.78),
-        beam_axis_coefficients(side_depressions(30.0, rolls), 2.78))
-    one = beam_axis_coefficients(np.array([[25.0]]), 2.0)[0, 0]
-    phi0 = np.radians(25.0)
-    np.testing.assert_allclose(one, [2.0 * np.cos(phi0), -2.0 * np.sin(phi0)])
+def test_beam_axis_coefficients_are_k_cos_and_minus_k_sin_of_each_depression():
+    d = side_depressions(30.0, np.array([0.0, 5.0, -3.5, np.nan, 40.0]))
+    c = beam_axis_coefficients(d, 2.78)
+    assert c.shape == (5, 2, 2)
+    np.testing.assert_allclose(c[..., 0], 2.78 * np.cos(np.radians(d)), rtol=1e-15)
+    np.testing.assert_allclose(c[..., 1], -2.78 * np.sin(np.radians(d)), rtol=1e-15)
 
 
 def test_side_depressions_follow_rep103():

@@ -17,11 +17,9 @@ __all__ = [
     "beam_k",
     "beam_pattern",
     "beam_pattern_at_depression",
-    "inverse_beam_pattern",
     "beam_axis_coefficients",
     "inverse_beam_patterns",
     "inverse_sinc4",
-    "side_axis_coefficients",
     "side_depressions",
     "inverse_lambertian",
     "lambertian",
@@ -121,32 +119,20 @@ def inverse_sinc4(x: np.ndarray) -> np.ndarray:
     return q
 
 
-def inverse_beam_pattern(
-    cos_theta: np.ndarray, sin_theta: np.ndarray, depression_deg: float, k: float
-) -> np.ndarray:
-    """``1 / B(phi) = (x / sin x)^4``: the beam correction's factor, inf at a null of B."""
-    phi0 = math.radians(depression_deg)
-    x = cos_theta * (k * math.cos(phi0))
-    x -= sin_theta * (k * math.sin(phi0))
-    return inverse_sinc4(x)
-
-
 def side_depressions(depression_deg: float, roll_deg: np.ndarray) -> np.ndarray:
     """``(N, 2)`` beam-axis depression per side, deg: ``phi0 - roll`` port, ``phi0 + roll``
     starboard (docs/spec.md section 6.1; REP 103 roll, positive lowers starboard).
 
-    A non-finite roll is taken as level.
+    A non-finite roll is taken as level. In plain floats: a ping has one roll, and numpy's
+    calls on one number cost more than the arithmetic.
 
     >>> side_depressions(30.0, np.array([5.0, np.nan])).tolist()
     [[25.0, 35.0], [30.0, 30.0]]
     """
-    roll: np.ndarray = np.asarray(roll_deg, dtype=np.float64).reshape(-1)
-    if not np.isfinite(roll).all():
-        roll = np.where(np.isfinite(roll), roll, 0.0)
-    out = np.empty((roll.shape[0], 2))
-    np.subtract(depression_deg, roll, out=out[:, 0])
-    np.add(depression_deg, roll, out=out[:, 1])
-    return out
+    rolls = np.asarray(roll_deg, dtype=np.float64).ravel().tolist()
+    sides = [(depression_deg - r, depression_deg + r) if math.isfinite(r)
+             else (depression_deg, depression_deg) for r in rolls]
+    return np.array(sides, dtype=np.float64).reshape(-1, 2)
 
 
 def beam_axis_coefficients(depressions_deg: np.ndarray, k: float) -> np.ndarray:
@@ -165,25 +151,6 @@ def beam_axis_coefficients(depressions_deg: np.ndarray, k: float) -> np.ndarray:
     return np.array(rows, dtype=np.float64).reshape(d.shape + (2,))
 
 
-def side_axis_coefficients(depression_deg: float, roll_deg: np.ndarray, k: float) -> np.ndarray:
-    """``(N, 2, 2)``: :func:`beam_axis_coefficients` of :func:`side_depressions` (port
-    ``phi0 - roll``, starboard ``phi0 + roll``; a non-finite roll is level), in one pass.
-
-    >>> c = side_axis_coefficients(30.0, np.array([5.0, np.nan]), 2.78)
-    >>> bool(np.array_equal(c, beam_axis_coefficients(
-    ...     side_depressions(30.0, np.array([5.0, np.nan])), 2.78)))
-    True
-    """
-    rolls = roll_deg.tolist() if isinstance(roll_deg, np.ndarray) else list(roll_deg)
-    rows = []
-    for r in rolls:
-        r = r if math.isfinite(r) else 0.0
-        port, starboard = math.radians(depression_deg - r), math.radians(depression_deg + r)
-        rows.append(((k * math.cos(port), -k * math.sin(port)),
-                     (k * math.cos(starboard), -k * math.sin(starboard))))
-    return np.array(rows, dtype=np.float64)
-
-
 def inverse_beam_patterns(directions: np.ndarray, coefficients: np.ndarray) -> np.ndarray:
     """``1 / B`` about each beam axis: the samples' direction cosines ``(N, 2, n)``
     (``[:, 0]`` cos_theta, ``[:, 1]`` sin_theta) and ``(N or 1, S, 2)`` axis coefficients
@@ -198,7 +165,7 @@ def inverse_beam_patterns(directions: np.ndarray, coefficients: np.ndarray) -> n
     >>> rolled = inverse_beam_patterns(d, beam_axis_coefficients(np.array([[25.0, 35.0]]), 2.78))
     >>> level.shape, rolled.shape
     ((1, 1, 3), (1, 2, 3))
-    >>> bool(np.allclose(level[0, 0], inverse_beam_pattern(d[0, 0], d[0, 1], 30.0, 2.78)))
+    >>> bool(np.allclose(level[0, 0], 1 / beam_pattern(d[0, 0], d[0, 1], 30.0, 2.78)))
     True
     """
     return inverse_sinc4(np.matmul(coefficients, directions))

@@ -24,7 +24,7 @@ from sss_canonical_ros.core.intensity import (
     beam_k,
     inverse_beam_patterns,
     inverse_lambertian,
-    side_axis_coefficients,
+    side_depressions,
 )
 from sss_canonical_ros.core.resample import Pieces, bin_means
 from sss_canonical_ros.errors import GridError
@@ -428,7 +428,8 @@ class CanonicalTransform:
                 inv_beam = None
             else:
                 axes = (self._level_axis if rolls is None else
-                        side_axis_coefficients(cfg.depression_deg, rolls, self._k))
+                        beam_axis_coefficients(side_depressions(cfg.depression_deg, rolls),
+                                               self._k))
                 inv_beam = inverse_beam_patterns(footing.directions, axes)  # (N, 1 or 2, n)
             if inv_beam is None:
                 factor = np.ones_like(footing.directions[:, :1]) if law is None else law.copy()
