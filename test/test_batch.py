@@ -21,7 +21,6 @@ import pytest
 from bagfactory import read_canonical
 
 from sss_canonical_ros.batch import BAG, DONE, MANIFEST, NPZ
-from sss_canonical_ros.batch.child import ReplayRequest
 from sss_canonical_ros.batch.tasks import PARTIAL_MARK, InputTask, run_input
 from sss_canonical_ros.commands.main import main
 from sss_canonical_ros.io.bags import INCOMPLETE_MARKER
@@ -340,14 +339,14 @@ def test_a_replay_process_killed_mid_file_fails_its_input_alone(long_bag, tmp_pa
 def test_the_replay_process_dies_with_its_worker(long_bag, tmp_path):
     """A worker killed outright (SIGKILL: no cleanup of its own) takes its replay with it."""
     src, params = long_bag
-    bag = tmp_path / "canonical"
+    bag = tmp_path / BAG
     code = ("import pickle, sys; from sss_canonical_ros.batch.child import replay_in_child; "
-            "replay_in_child(pickle.loads(sys.stdin.buffer.read()))")
+            "replay_in_child(*pickle.loads(sys.stdin.buffer.read()))")
     worker = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE)
     try:
         assert worker.stdin is not None
-        worker.stdin.write(pickle.dumps(ReplayRequest(str(src), str(bag),
-                                                      str(tmp_path / NPZ), params=params)))
+        task = InputTask(str(src), str(tmp_path), "line_0", "0" * 64, params)
+        worker.stdin.write(pickle.dumps((task, str(tmp_path))))
         worker.stdin.close()
         # Caught writing: its bag open (the marker is there until the bag is closed).
         kids = _wait_for(lambda: _children(worker.pid)

@@ -13,7 +13,8 @@ The child dies with its worker (``prctl(PR_SET_PDEATHSIG)`` and a watcher, as th
 workers) and ignores the stop signals: the batch decides, and a killed child leaves only the
 partial folder, which no rerun counts as done (docs/batch.md).
 
-Protocol: the request is pickled on the child's stdin; the child writes JSON lines to the pipe
+Protocol: the task (batch/tasks.py ``InputTask``) and the folder to write are pickled on the
+child's stdin; the child writes JSON lines to the pipe
 named by ``--report-fd``: ``{"read": n, "total": t}`` at most twice a second, then one
 ``{"result": {...}}``. Its stdout and stderr are not part of it (a library's warning cannot
 break it); the tail of stderr is the reason when the child dies without a result.
@@ -30,27 +31,17 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import IO
 
-__all__ = ["ChildResult", "ReplayRequest", "replay_in_child"]
+from sss_canonical_ros.batch.tasks import BAG, NPZ, InputTask
+
+__all__ = ["ChildResult", "replay_in_child"]
 
 _REPORT_PERIOD = 0.5  # s between two progress lines
 _STDERR_TAIL = 2000   # bytes of the child's stderr kept for the reason
-
-
-@dataclass(frozen=True)
-class ReplayRequest:
-    """What the child replays: ``replay(source, bag, npz=npz, ...)``."""
-
-    source: str
-    bag: str
-    npz: str
-    params: Mapping[str, object] = field(default_factory=dict)
-    ping_topic: str | None = None
-    altitude_topic: str | None = None
-    xtf_pair: int = 0
 
 
 @dataclass
@@ -66,13 +57,15 @@ class ChildResult:
     """The replay returned a summary (also for a replay that failed part-way)."""
 
 
-def replay_in_child(request: ReplayRequest,
+def replay_in_child(task: InputTask, folder: str | Path,
                     progress: Callable[[int, int | None], None] | None = None) -> ChildResult:
-    """Run ``request`` in a new Python process; ``progress(read, total)`` as it reports.
+    """Replay ``task``'s input into ``folder/canonical`` and ``folder/canonical.npz`` in a new
+    Python process; ``progress(read, total)`` as it reports.
 
     Never raises for a bad input or a dead child: the result says why.
 
-    >>> r = replay_in_child(ReplayRequest("/nonexistent.xtf", "/tmp/never", "/tmp/never.npz"))
+    >>> task = InputTask("/nonexistent.xtf", "/tmp", "never", "0" * 64)
+    >>> r = replay_in_child(task, "/tmp/never")
     >>> r.ok, "nonexistent" in r.reason
     (False, True)
     """
@@ -96,7 +89,7 @@ def replay_in_child(request: ReplayRequest,
         try:
             assert child.stdin is not None
             with contextlib.suppress(BrokenPipeError):
-                child.stdin.write(pickle.dumps(request))
+                child.stdin.write(pickle.dumps((task, str(folder))))
                 child.stdin.close()
             with os.fdopen(read_fd, "rb") as reports:
                 result = _read_reports(reports, progress)
@@ -139,7 +132,8 @@ def _one_line(e: BaseException) -> str:
     return text if isinstance(e, SssCanonicalError) else f"{type(e).__name__}: {text}"
 
 
-def _run(request: ReplayRequest, report: Callable[[dict[str, object]], None]) -> ChildResult:
+def _run(task: InputTask, folder: Path,
+         report: Callable[[dict[str, object]], None]) -> ChildResult:
     from sss_canonical_ros.replay import ReplayIncomplete, replay
 
     last = 0.0
@@ -154,9 +148,9 @@ def _run(request: ReplayRequest, report: Callable[[dict[str, object]], None]) ->
     result = ChildResult()
     summary = None
     try:
-        summary = replay(request.source, request.bag, npz=request.npz, params=request.params,
-                         ping_topic=request.ping_topic, altitude_topic=request.altitude_topic,
-                         xtf_pair=request.xtf_pair, progress=progress)
+        summary = replay(task.source, folder / BAG, npz=folder / NPZ, params=task.params,
+                         ping_topic=task.ping_topic, altitude_topic=task.altitude_topic,
+                         xtf_pair=task.xtf_pair, progress=progress)
         result.ok = True
     except ReplayIncomplete as e:
         summary = e.summary
@@ -179,12 +173,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--parent", type=int, required=True)
     args = ap.parse_args(argv)
     worker_init(args.parent)  # the stop signals ignored; dies with the worker
-    request = pickle.load(sys.stdin.buffer)
+    task, folder = pickle.load(sys.stdin.buffer)
     with os.fdopen(args.report_fd, "w", buffering=1) as out:
         def report(msg: dict[str, object]) -> None:
             out.write(json.dumps(msg) + "\n")
 
-        result = _run(request, report)
+        result = _run(task, Path(folder), report)
         report({"result": vars(result)})
     return 0
 

@@ -17,7 +17,6 @@ from dataclasses import dataclass, field
 from enum import Enum
 from pathlib import Path
 
-from sss_canonical_ros.batch.child import ReplayRequest, replay_in_child
 from sss_canonical_ros.batch.manifest import Entry, Status, write_json_atomic
 from sss_canonical_ros.io.bags import INCOMPLETE_MARKER
 
@@ -146,6 +145,8 @@ def run_input(task: InputTask) -> dict[str, object]:
     """Replay ``task.source`` into ``OUTDIR/<name>/`` (bag and npz) in a process of its own
     (batch/child.py says why); returns its manifest entry (as JSON). Never raises for a bad
     input: the entry says ``failed`` and why."""
+    from sss_canonical_ros.batch.child import replay_in_child  # which imports this module
+
     start = time.perf_counter()
     outdir = Path(task.outdir)
     worker = _this_worker()
@@ -153,10 +154,7 @@ def run_input(task: InputTask) -> dict[str, object]:
     entry = Entry(input=task.source, name=task.name, hash=task.hash, worker=address)
     partial = Path(tempfile.mkdtemp(prefix=f"{task.name}.partial-", dir=outdir))
     (partial / PARTIAL_MARK).write_text(json.dumps({"input": task.source, "hash": task.hash}))
-    request = ReplayRequest(task.source, str(partial / BAG), str(partial / NPZ),
-                            params=dict(task.params), ping_topic=task.ping_topic,
-                            altitude_topic=task.altitude_topic, xtf_pair=task.xtf_pair)
-    result = replay_in_child(request, progress=_reporter(worker, task))
+    result = replay_in_child(task, partial, progress=_reporter(worker, task))
     entry.status = Status.OK if result.ok else Status.FAILED
     entry.reason = result.reason
     entry.pings_read, entry.pings_written = result.pings_read, result.pings_written
