@@ -138,7 +138,7 @@ def mosaic_part(npz: str, part: str, options: MosaicOptions, target_crs: str,
 def merge_parts(parts: list[str], options: MosaicOptions, target_crs: str,
                 inputs: list[str]) -> dict[str, object]:
     """Merge the parts tile by tile into the GeoTIFF ``options.output``; returns its size."""
-    from sss_canonical_ros.mosaic.writer import write_geotiff
+    from sss_canonical_ros.mosaic.writer import write_accumulated
 
     out = Path(options.output)
     spool = Path(parts[0]).parent if parts else out.resolve().parent
@@ -155,19 +155,11 @@ def merge_parts(parts: list[str], options: MosaicOptions, target_crs: str,
             for i, (ti, tj) in enumerate(keys):
                 acc.merge_tile((int(ti), int(tj)), a[i], b[i], bounds)
             del a, b
-        grid = acc.grid()
-        filled = [0]
-
-        def counted():
-            for window, block in acc.blocks(grid):
-                filled[0] += int(np.count_nonzero(np.isfinite(block)))
-                yield window, block
-
-        write_geotiff(out, grid, counted(), target_crs, overwrite=options.overwrite, tags={
+        grid, filled = write_accumulated(out, acc, target_crs, overwrite=options.overwrite, tags={
             "SOFTWARE": "sss_canonical_ros batch --mosaic", "BLEND": options.blend,
             "INPUTS": ", ".join(inputs)})
     return {"width": grid.width, "height": grid.height, "bounds": list(grid.bounds),
-            "pixels_with_data": filled[0]}
+            "pixels_with_data": filled}
 
 
 def remove_parts(folder: Path) -> None:

@@ -35,7 +35,7 @@ from sss_canonical_ros.errors import SssCanonicalError
 from sss_canonical_ros.io.parameter_file import resolve_parameters
 from sss_canonical_ros.mosaic.accumulate import DEFAULT_MAX_GAP, Blend, MosaicAccumulator
 from sss_canonical_ros.mosaic.grid import MosaicError
-from sss_canonical_ros.mosaic.writer import parse_crs, write_geotiff
+from sss_canonical_ros.mosaic.writer import parse_crs, write_accumulated
 from sss_canonical_ros.replay.stream import StreamCounts, canonical_batches
 
 __all__ = ["MosaicSummary", "Reprojection", "add_arguments", "check_output", "make_mosaic",
@@ -224,20 +224,12 @@ def make_mosaic(args: argparse.Namespace, bar_advance=None) -> MosaicSummary:
                 break
         if acc is None:
             raise MosaicError("no input gave a canonical ping: nothing to mosaic")
-        grid = acc.grid()
+        grid, summary.pixels_with_data = write_accumulated(
+            out, acc, target, overwrite=args.overwrite, tags={
+                "SOFTWARE": "sss_canonical_ros mosaic",
+                "BLEND": args.blend, "INPUTS": ", ".join(p.name for p in args.inputs)})
         summary.width, summary.height, summary.bounds = grid.width, grid.height, grid.bounds
         summary.spooled_tiles = acc.evictions
-        filled = [0]
-
-        def counted():
-            for window, block in acc.blocks(grid):
-                filled[0] += int(np.count_nonzero(np.isfinite(block)))
-                yield window, block
-
-        write_geotiff(out, grid, counted(), target, overwrite=args.overwrite, tags={
-            "SOFTWARE": "sss_canonical_ros mosaic",
-            "BLEND": args.blend, "INPUTS": ", ".join(p.name for p in args.inputs)})
-        summary.pixels_with_data = filled[0]
     finally:
         if acc is not None:
             acc.close()

@@ -76,12 +76,10 @@ class _Geometry:
 class _Footing:
     """The part of a batch's geometry that depends on the altitudes only (not on the roll).
 
-    Per-sample arrays are ``(N, k1 - k0)``.
+    Per-sample arrays are ``(N, k1 - k0)``, ``directions`` ``(N, 2, k1 - k0)``.
     """
 
     directions: np.ndarray  # (N, 2, k1 - k0): cos_theta, sin_theta (the beam's matrix product)
-    cos_t: np.ndarray  # views into directions
-    sin_t: np.ndarray
     inv_law: np.ndarray | None  # 1 / L(theta), None for the law "none"
     seafloor: np.ndarray  # bool: the sample centre lies beyond the altitude
     water: bool  # some water-column sample could reach the valid interval: masks needed
@@ -410,9 +408,8 @@ class CanonicalTransform:
         # footprint clipped at g_min is empty unless G(h + dr/2) > g_min.
         dr = cfg.slant_resolution
         water = bool(((centres[0] <= h) & (dr * (h + 0.25 * dr) > g_lo * g_lo)).any())
-        return _Footing(directions=directions, cos_t=cos_t, sin_t=sin_t, inv_law=inv_law,
-                        seafloor=centres > h, water=water,
-                        pieces=Pieces.cut(foot, self._grid_edges))
+        return _Footing(directions=directions, inv_law=inv_law, seafloor=centres > h,
+                        water=water, pieces=Pieces.cut(foot, self._grid_edges))
 
     def _beam_geometry(self, footing: _Footing, masks: bool,
                        rolls: np.ndarray | None) -> _Geometry:

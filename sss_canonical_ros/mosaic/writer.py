@@ -14,14 +14,18 @@ coordinates of unknown projection) is written as no CRS; the caller is told
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from sss_canonical_ros.mosaic.grid import MosaicError, RasterGrid
 
-__all__ = ["overview_factors", "parse_crs", "write_geotiff"]
+if TYPE_CHECKING:
+    from sss_canonical_ros.mosaic.accumulate import MosaicAccumulator
+
+__all__ = ["overview_factors", "parse_crs", "write_accumulated", "write_geotiff"]
 
 
 def parse_crs(crs: str):
@@ -98,3 +102,21 @@ def write_geotiff(
     finally:
         tmp.unlink(missing_ok=True)
     return path
+
+
+def write_accumulated(path: str | Path, acc: MosaicAccumulator, crs: str, *,
+                      overwrite: bool = False, tags: dict[str, str] | None = None
+                      ) -> tuple[RasterGrid, int]:
+    """Write what ``acc`` holds to ``path`` (:func:`write_geotiff` over its grid, block by
+    block); returns the grid and the number of pixels with data."""
+    grid = acc.grid()
+    filled = 0
+
+    def counted() -> Iterator[tuple[tuple[int, int, int, int], np.ndarray]]:
+        nonlocal filled
+        for window, block in acc.blocks(grid):
+            filled += int(np.count_nonzero(np.isfinite(block)))
+            yield window, block
+
+    write_geotiff(path, grid, counted(), crs, overwrite=overwrite, tags=tags)
+    return grid, filled
