@@ -13,9 +13,13 @@ from sss_canonical_ros.core.pose import (
     NO_POSE,
     OK,
     STALE_POSE,
+    Pose,
     PoseBuffer,
+    PoseFrame,
+    PoseLookup,
     angles_to_quaternion,
     column_world_positions,
+    pitch_for_altitude,
     quaternion_to_angles,
 )
 
@@ -172,3 +176,33 @@ def test_columns_per_ping_broadcast_and_nan():
     e, n = column_world_positions(np.array([0.0, np.nan]), np.array([0.0, 1.0]),
                                   np.array([0.0, 0.0]), offsets)
     assert e.shape == (2, 2) and np.allclose(e[0], [-1.0, 1.0]) and np.isnan(e[1]).all()
+
+
+# -- the pipeline's pose rules, one place for the node and the survey (docs/spec.md 6.1) -------
+
+
+@given(st.lists(st.sampled_from(["", "map", "odom", "EPSG:32633"]), max_size=30))
+def test_the_first_pose_with_a_frame_fixes_it_and_others_are_ignored(frames):
+    frame = PoseFrame()
+    admitted = [frame.admit(f) for f in frames]
+    first = next((f for f in frames if f), "")
+    # Reference: until a frame is known every sample is admitted (and the first with a frame
+    # fixes it); after that only samples in that frame are.
+    want, fixed = [], ""
+    for f in frames:
+        want.append(not fixed or f == fixed)
+        fixed = fixed or f
+    assert admitted == want and frame.frame == first
+    frame.clear()
+    assert frame.frame == "" and frame.admit("odom") and frame.frame == "odom"
+
+
+def test_the_sonar_altitude_takes_the_pose_pitch_else_the_recorded_else_level():
+    tilted = PoseLookup(Pose(1.0, 2.0, 90.0, 4.0, -3.0), OK, 0.0)
+    no_attitude = PoseLookup(Pose(1.0, 2.0, 90.0), OK, 0.0)
+    stale = PoseLookup(Pose(math.nan, math.nan, math.nan, math.nan, 7.0), STALE_POSE, 2.0)
+    assert pitch_for_altitude(tilted, 5.0) == -3.0
+    assert pitch_for_altitude(no_attitude, 5.0) == 5.0
+    assert pitch_for_altitude(stale, 5.0) == 5.0  # a pose without position is no pose
+    assert pitch_for_altitude(None, 5.0) == 5.0
+    assert pitch_for_altitude(None) == 0.0 and pitch_for_altitude(None, math.nan) == 0.0

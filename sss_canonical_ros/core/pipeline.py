@@ -13,11 +13,13 @@ Per ping, in order:
    :class:`~sss_canonical_ros.core.altitude.AltitudeLookup`, made by the adapter from its
    :class:`~sss_canonical_ros.core.altitude.AltitudeBuffer`), the sonar's own first-return
    estimate (:class:`~sss_canonical_ros.core.bottom.SonarAltitudeEstimator`, one per slant
-   resolution, fed every ping in order so it is warm when needed; with the pitch where the
-   input records it), or the topic's with the sonar's where the topic has none.
+   resolution, fed every ping in order so it is warm when needed; with the pose's pitch, else
+   the one the input records, :func:`~sss_canonical_ros.core.pose.pitch_for_altitude`), or
+   the topic's with the sonar's where the topic has none.
 3. **Pose** (docs/spec.md section 6.1): the adapter's
    :class:`~sss_canonical_ros.core.pose.PoseLookup` at the ping's stamp (from its
-   :class:`~sss_canonical_ros.core.pose.PoseBuffer`, or the XTF ping's own record). A ping
+   :class:`~sss_canonical_ros.core.pose.PoseBuffer`, fed the samples the run's
+   :class:`~sss_canonical_ros.core.pose.PoseFrame` admits, or the XTF ping's own record). A ping
    without a pose is still transformed; ``PingDecision.pose_reason`` says why it has none.
    The **roll** the beam pattern uses is the pose's when ``use_attitude`` is on and the pose
    has an orientation, else 0 (level).
@@ -46,7 +48,7 @@ from sss_canonical_ros.core.config import CanonicalConfig
 from sss_canonical_ros.core.enums import AltitudeSource
 from sss_canonical_ros.core.geometry import GroundGrid
 from sss_canonical_ros.core.parameters import Parameters
-from sss_canonical_ros.core.pose import NAN_POSE, NO_POSE, Pose, PoseLookup
+from sss_canonical_ros.core.pose import NAN_POSE, NO_POSE, Pose, PoseLookup, pitch_for_altitude
 from sss_canonical_ros.core.transform import CanonicalTransform
 
 __all__ = ["PingDecision", "PingPipeline", "TransformSet"]
@@ -207,8 +209,9 @@ class PingPipeline:
 
         ``topic`` is the altitude topic's answer at the ping's stamp (None: the input has no
         altitude topic); ``slant_resolution`` what the input carries (None: nothing);
-        ``pitch_deg`` the vehicle's pitch where the input records it (0: level); ``pose`` the
-        pose source's answer at the ping's stamp (None: the input has no pose source).
+        ``pitch_deg`` the pitch the input records with the ping itself (an XTF record; 0:
+        level), used by the sonar's altitude where the pose has none; ``pose`` the pose
+        source's answer at the ping's stamp (None: the input has no pose source).
         """
         dr = self.slant_resolution(slant_resolution)
         source = self.altitude_source
@@ -217,7 +220,7 @@ class PingPipeline:
         sonar = None
         if source is not AltitudeSource.TOPIC:
             estimator = self.sonar_estimator(dr)
-            sonar = estimator(row, pitch_deg)
+            sonar = estimator(row, pitch_for_altitude(pose, pitch_deg))
             if source is AltitudeSource.TOPIC_THEN_SONAR and lookup.ok and self.calibrate:
                 estimator.calibrate(lookup.altitude)  # core.bottom: the recorded altitude
         choice = select_altitude(source.value, lookup, sonar)

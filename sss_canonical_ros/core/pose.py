@@ -46,10 +46,12 @@ __all__ = [
     "STALE_POSE",
     "Pose",
     "PoseBuffer",
+    "PoseFrame",
     "PoseLookup",
     "angles_to_quaternion",
     "column_world_positions",
     "heading_to_yaw",
+    "pitch_for_altitude",
     "quaternion_to_angles",
     "starboard_direction",
     "yaw_to_heading",
@@ -93,6 +95,49 @@ class PoseLookup(NamedTuple):
     def ok(self) -> bool:
         """True when ``pose`` holds a position."""
         return self.reason == OK
+
+
+class PoseFrame:
+    """The frame (or CRS) of a run's poses, and which pose samples it admits (docs/spec.md
+    section 6.1): the first sample with a frame fixes it; a sample in any other frame is
+    ignored, since positions in two frames would make no map.
+
+    >>> frame = PoseFrame()
+    >>> frame.admit("map"), frame.admit("odom"), frame.admit("map"), frame.frame
+    (True, False, True, 'map')
+    """
+
+    def __init__(self) -> None:
+        self.frame = ""
+        """The run's frame id or CRS ("" until a sample has fixed it)."""
+
+    def admit(self, frame: str) -> bool:
+        """True when a sample in ``frame`` may be used (the first one fixes the frame)."""
+        if not self.frame:
+            self.frame = frame
+            return True
+        return frame == self.frame
+
+    def clear(self) -> None:
+        """Forget the frame (a new pose source: its first sample fixes it again)."""
+        self.frame = ""
+
+
+def pitch_for_altitude(pose: PoseLookup | None, recorded_deg: float = 0.0) -> float:
+    """The pitch (deg) that tilts the fan for the sonar's own altitude (docs/spec.md section
+    6.1): the pose's where it has a finite one, else the pitch the input records with the ping
+    (an XTF ping's own record), else level (0).
+
+    >>> pitch_for_altitude(PoseLookup(Pose(0.0, 0.0, 90.0, 1.0, 3.0), OK, 0.0), 2.0)
+    3.0
+    >>> pitch_for_altitude(PoseLookup(Pose(0.0, 0.0, 90.0), OK, 0.0), 2.0)  # no attitude
+    2.0
+    >>> pitch_for_altitude(None)
+    0.0
+    """
+    if pose is not None and pose.ok and math.isfinite(pose.pose.pitch_deg):
+        return pose.pose.pitch_deg
+    return recorded_deg if math.isfinite(recorded_deg) else 0.0
 
 
 def _wrap180(a: float) -> float:

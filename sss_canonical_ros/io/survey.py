@@ -54,7 +54,14 @@ from sss_canonical_ros.core.altitude import AltitudeBuffer, AltitudeLookup
 from sss_canonical_ros.core.bottom import SonarAltitude
 from sss_canonical_ros.core.enums import AltitudeSource
 from sss_canonical_ros.core.pipeline import PingPipeline
-from sss_canonical_ros.core.pose import NAN_POSE, NO_POSE, Pose, PoseBuffer, PoseLookup
+from sss_canonical_ros.core.pose import (
+    NAN_POSE,
+    NO_POSE,
+    Pose,
+    PoseBuffer,
+    PoseFrame,
+    PoseLookup,
+)
 from sss_canonical_ros.errors import BagError, PingFormatError, SssCanonicalError
 from sss_canonical_ros.io.messages import ALTITUDE_TYPES, PING_TYPES, decode_altitude, decode_ping
 from sss_canonical_ros.io.navigation import (
@@ -109,7 +116,7 @@ class SurveyPing:
     reason: str
     slant_resolution: float | None
     detail: str = ""
-    pitch: float = 0.0  # deg, where the input records the attitude (XTF), else 0 (level)
+    pitch: float = 0.0  # deg (REP 103: positive nose down), the ping's own record (XTF), else 0
     altitude_from: AltitudeSource = AltitudeSource.TOPIC  # where ``altitude`` came from
     topic_altitude: float = math.nan
     sonar: SonarAltitude | None = None
@@ -213,11 +220,10 @@ class Survey:
         self.layout = parameters.input_layout
         self.altitude_source = parameters.altitude_source
         self.max_pose_age = parameters.max_pose_age
-        #: The pose topic (bags; "" for none), its type, and the run's CRS or frame ("" until
-        #: a pose has been read).
+        #: The pose topic (bags; "" for none) and its type.
         self.pose_topic = parameters.pose_topic
         self.pose_type = ""
-        self.crs = ""
+        self._frame = PoseFrame()
         self._pose_ignored = 0
         self._poses = PoseBuffer(max_age=self.max_pose_age)
         self._decide = _Decide(self.pipeline)
@@ -307,6 +313,11 @@ class Survey:
         raise BagError(f"pose topic {name} is not in the bag; it holds {self.holds}")
 
     @property
+    def crs(self) -> str:
+        """The run's CRS or frame of the poses ("" until a pose has been read)."""
+        return self._frame.frame
+
+    @property
     def pose_ignored(self) -> int:
         """Pose samples not used: in another frame than the first, undecodable, or stamped
         too far after their log time (core.altitude.FUTURE_TOLERANCE)."""
@@ -389,10 +400,8 @@ class Survey:
         """A pose sample as an event, or None (counted) when it cannot be used."""
         if sample is None:
             return None
-        if not self.crs:
-            self.crs = sample.crs
-        elif sample.crs != self.crs:
-            self._pose_ignored += 1  # positions in two frames would make no map
+        if not self._frame.admit(sample.crs):
+            self._pose_ignored += 1
             return None
         stamp = sample.stamp if sample.stamp is not None else ns_to_seconds(t)
         return _Pose(t, stamp, sample)
@@ -451,7 +460,7 @@ class Survey:
                 s = event.sample
                 pose, reason = Pose(s.x, s.y, s.heading_deg, s.roll_deg, s.pitch_deg), "ok"
             yield SurveyPing(t, t, XTF_FRAME_ID, p.row, math.nan, "", p.slant_resolution,
-                             pitch=p.pitch, pose=pose, pose_reason=reason)
+                             pitch=-p.pitch, pose=pose, pose_reason=reason)  # REP 103
 
     def __iter__(self) -> Iterator[SurveyPing]:
         events = self._xtf_events() if self.is_xtf else self._bag_events()
@@ -478,10 +487,8 @@ class _Decide:
             return ping
         topic = AltitudeLookup(ping.altitude, ping.reason, math.nan)
         pose = PoseLookup(ping.pose, ping.pose_reason, math.nan)
-        # The pitch tilts the fan for the sonar's own altitude: the pose's where it has one.
-        pitch = ping.pose.pitch_deg if math.isfinite(ping.pose.pitch_deg) else ping.pitch
         d = self.pipeline.decide(ping.row, topic, slant_resolution=ping.slant_resolution,
-                                 pitch_deg=pitch, pose=pose)
+                                 pitch_deg=ping.pitch, pose=pose)
         return replace(ping, altitude=d.altitude, reason=d.reason, altitude_from=d.source,
                        slant_resolution=d.slant_resolution, topic_altitude=d.topic_altitude,
                        sonar=d.sonar, slant_resolution_from=d.slant_resolution_from,

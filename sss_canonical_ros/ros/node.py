@@ -80,7 +80,7 @@ from sss_canonical_ros.core.parameters import (
     ParameterSpec,
 )
 from sss_canonical_ros.core.pipeline import PingDecision, PingPipeline
-from sss_canonical_ros.core.pose import PoseBuffer, angles_to_quaternion
+from sss_canonical_ros.core.pose import PoseBuffer, PoseFrame, angles_to_quaternion
 from sss_canonical_ros.core.stats import PingStats
 from sss_canonical_ros.core.transform import ground_grid_for
 from sss_canonical_ros.errors import ConfigError, GridError, PingFormatError
@@ -178,7 +178,7 @@ class SssCanonicalNode(Node):
         self._pipeline = PingPipeline(self._params, fixed_slant_resolution=True)
         self._altitudes = AltitudeBuffer(max_age=self._params.max_altitude_age)
         self._poses = PoseBuffer(max_age=self._params.max_pose_age)
-        self._pose_frame = ""  # the frame of the first pose: the poses' CRS (section 6.1)
+        self._pose_frame = PoseFrame()  # the poses' frame: the first pose's (section 6.1)
         self._stats = PingStats()
         self._stamp_hint = ""  # logged once: pings and altitudes on two clocks (core.altitude)
         self._pending: Parameters | None = None
@@ -277,10 +277,7 @@ class SssCanonicalNode(Node):
         """
         lookup = self._altitudes.at(stamp)
         pose = self._poses.at(stamp) if self._pose_sub is not None else None
-        # The pose's pitch tilts the fan for the sonar's own altitude; level without one.
-        pitch = pose.pose.pitch_deg if pose is not None and pose.ok else math.nan
-        decision = self._pipeline.decide(raw, lookup, pose=pose,
-                                         pitch_deg=pitch if math.isfinite(pitch) else 0.0)
+        decision = self._pipeline.decide(raw, lookup, pose=pose)
         if decision.sonar is not None:
             config = self._pipeline.config_for(decision.slant_resolution)
             fields = range_fields(decision.sonar, config, raw.shape[0] // 2)
@@ -300,7 +297,7 @@ class SssCanonicalNode(Node):
         qx, qy, qz, qw = (float(v) for v in angles_to_quaternion(p.heading_deg, p.roll_deg,
                                                                   p.pitch_deg))
         out = PoseStamped(
-            header=Header(stamp=header.stamp, frame_id=self._pose_frame),
+            header=Header(stamp=header.stamp, frame_id=self._pose_frame.frame),
             pose=Pose(position=Point(x=p.x, y=p.y, z=0.0),
                       orientation=Quaternion(x=qx, y=qy, z=qz, w=qw)),
         )
@@ -334,12 +331,10 @@ class SssCanonicalNode(Node):
             self._stats.count_pose(used=False)
             self.get_logger().warning(f"pose ignored: {e}", throttle_duration_sec=5.0)
             return
-        if not self._pose_frame:
-            self._pose_frame = sample.crs
-        elif sample.crs != self._pose_frame:
+        if not self._pose_frame.admit(sample.crs):
             self._stats.count_pose(used=False)
             self.get_logger().warning(
-                f"pose ignored: frame {sample.crs!r}, not {self._pose_frame!r} as before",
+                f"pose ignored: frame {sample.crs!r}, not {self._pose_frame.frame!r} as before",
                 throttle_duration_sec=5.0)
             return
         arrival = self.get_clock().now().nanoseconds * 1e-9
@@ -478,7 +473,7 @@ class SssCanonicalNode(Node):
             if self._pose_sub is not None:
                 self.destroy_subscription(self._pose_sub)
             self._poses.clear()  # poses of the old source must not mix with the new
-            self._pose_frame = ""
+            self._pose_frame.clear()
             self._pose_sub = self._subscribe_pose()
         if new.altitude_type != old.altitude_type:
             self.destroy_subscription(self._altitude_sub)
