@@ -114,14 +114,21 @@ def test_comparison_is_the_papers_rho_and_proportion():
     raw = _ev("raw", [0.5, 0.8], [2.0, 1.0], [4.0, 2.0], sift=[(4, 2), (4, 4)])
     new = _ev("cos2", [0.75, 0.7], [1.0, 2.0], [1.0, 1.0], sift=[(4, 3), (4, 4)])
     c = compare(new, raw)
-    assert c["n_pairs"] == 2
-    assert c["correlation"]["proportion_improved"] == 0.5
-    assert c["correlation"]["average_improvement"] == pytest.approx((0.725 - 0.65) / 0.65)
-    assert c["chi_square"]["average_improvement"] == pytest.approx(0.0)
-    assert c["kl_divergence"]["proportion_improved"] == 1.0
-    assert c["kl_divergence"]["average_improvement"] == pytest.approx((3.0 - 1.0) / 3.0)
-    assert c["sift"]["proportion_improved"] == 0.5
-    assert c["sift"]["average_improvement"] == pytest.approx((7 / 8 - 6 / 8) / (6 / 8))
+    assert c.n_pairs == 2
+    assert c.correlation.proportion_improved == 0.5
+    assert c.correlation.average_improvement == pytest.approx((0.725 - 0.65) / 0.65)
+    assert c.chi_square.average_improvement == pytest.approx(0.0)
+    assert c.kl_divergence.proportion_improved == 1.0
+    assert c.kl_divergence.average_improvement == pytest.approx((3.0 - 1.0) / 3.0)
+    assert c.sift is not None and c.sift.proportion_improved == 0.5
+    assert c.sift.average_improvement == pytest.approx((7 / 8 - 6 / 8) / (6 / 8))
+    # The JSON's "comparison" object: the documented keys in this order, the same values.
+    doc = c.to_dict()
+    assert list(doc) == ["baseline", "n_pairs", "correlation", "chi_square", "kl_divergence",
+                         "sift", "orb"]
+    assert doc["baseline"] == "raw" and doc["sift"] == {
+        "proportion_improved": 0.5, "average_improvement": pytest.approx(1 / 6)}
+    assert compare(new, _ev("raw", [0.5, 0.8], [2.0, 1.0], [4.0, 2.0])).sift is None
     text = format_tables([("cos2", new)], ("raw", raw))
     assert "TABLE I" in text and "TABLE II" in text and "TABLE III" in text
     assert "0.7250 *" in text and "50.00%" in text

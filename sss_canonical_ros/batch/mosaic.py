@@ -38,11 +38,15 @@ class MosaicOptions:
     output: str
     resolution: float
     crs: str | None = None
-    blend: str = Blend.WEIGHTED.value
+    blend: Blend = Blend.WEIGHTED
     weight_scale: float | None = None
     max_gap: float = DEFAULT_MAX_GAP
     max_memory: float = 256.0
     overwrite: bool = False
+
+    def __post_init__(self) -> None:
+        # A name from the command line becomes the enum (a bad one fails as Blend's ValueError).
+        object.__setattr__(self, "blend", Blend(self.blend))
 
     def check(self) -> None:
         """A bad option: MosaicError with the reason, before anything runs."""

@@ -28,6 +28,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from sss_canonical_ros.core.enums import PingStatus
 from sss_canonical_ros.core.stamped import FUTURE_TOLERANCE, StampedSamples
 
 __all__ = [
@@ -44,10 +45,10 @@ __all__ = [
     "valid_altitude",
 ]
 
-OK = "ok"
-NO_ALTITUDE = "no_altitude"
-STALE_ALTITUDE = "stale_altitude"
-INVALID_ALTITUDE = "invalid_altitude"
+OK = PingStatus.OK
+NO_ALTITUDE = PingStatus.NO_ALTITUDE
+STALE_ALTITUDE = PingStatus.STALE_ALTITUDE
+INVALID_ALTITUDE = PingStatus.INVALID_ALTITUDE
 
 #: Valid altitudes, m, inclusive: a value outside is a gap in the source, like NaN.
 ALTITUDE_RANGE: tuple[float, float] = (0.01, 12_000.0)
@@ -55,14 +56,15 @@ ALTITUDE_RANGE: tuple[float, float] = (0.01, 12_000.0)
 
 @dataclass(frozen=True)
 class AltitudeLookup:
-    """The answer for one ping: ``altitude`` (m, NaN unless ``ok``), ``reason`` and ``age`` (s).
+    """The answer for one ping: ``altitude`` (m, NaN unless ``ok``), ``reason`` (``ok``,
+    ``no_altitude``, ``stale_altitude`` or ``invalid_altitude``) and ``age`` (s).
 
     ``age`` is the time from the newest sample used to the ping (0 when interpolated; NaN when
     there was none).
     """
 
     altitude: float
-    reason: str
+    reason: PingStatus
     age: float
 
     @property

@@ -63,9 +63,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sss_canonical_ros.core.altitude import OK, AltitudeLookup
+from sss_canonical_ros.core.altitude import AltitudeLookup
 from sss_canonical_ros.core.config import CanonicalConfig
-from sss_canonical_ros.core.enums import AltitudeSource, FirstReturnKind
+from sss_canonical_ros.core.enums import (
+    AltitudeSource,
+    FirstReturnKind,
+    FirstReturnStatus,
+    PingStatus,
+)
 from sss_canonical_ros.core.transform import display_to_sides
 
 __all__ = [
@@ -101,11 +106,12 @@ ULTRASOUND = 0
 #: Values of the node/replay parameter ``altitude_source``.
 ALTITUDE_SOURCES: tuple[str, ...] = AltitudeSource.values()
 
-NO_RETURN = "no_return"
-SIDES_DISAGREE = "sides_disagree"
-OUTLIER = "outlier"
+OK = FirstReturnStatus.OK
+NO_RETURN = FirstReturnStatus.NO_RETURN
+SIDES_DISAGREE = FirstReturnStatus.SIDES_DISAGREE
+OUTLIER = FirstReturnStatus.OUTLIER
 #: Reason of :func:`select_altitude` when the sonar was asked and had no estimate.
-NO_SONAR_ALTITUDE = "no_sonar_altitude"
+NO_SONAR_ALTITUDE = PingStatus.NO_SONAR_ALTITUDE
 
 #: Slant range the log intensity is smoothed over, m.
 SMOOTHING_RANGE = 0.2
@@ -239,7 +245,7 @@ class SonarAltitude:
     """
 
     altitude: float
-    reason: str
+    reason: FirstReturnStatus
     held: bool
     first_return: tuple[float, float]
     detected: float
@@ -270,7 +276,7 @@ class SonarAltitudeEstimator:
     >>> side = np.where(r < 5.0, 2.0, 200.0)    # dark water column, the floor from 5 m
     >>> side[:3] = 4000.0                       # the transmit pulse
     >>> a = est(np.concatenate([side[::-1], side]), pitch_deg=0.0)   # a display row
-    >>> a.reason, a.first_return, a.kind.value
+    >>> a.reason.value, a.first_return, a.kind.value
     ('ok', (5.025, 5.025), 'beam_edge')
     >>> round(a.altitude, 2)   # the first return is the beam's lower edge, not nadir
     4.35
@@ -422,7 +428,8 @@ class SonarAltitudeEstimator:
                 return best
         return _first_floor(returns)
 
-    def _fuse(self, ranges: np.ndarray, running: float, scale: float) -> tuple[str, float]:
+    def _fuse(self, ranges: np.ndarray, running: float,
+              scale: float) -> tuple[FirstReturnStatus, float]:
         port, starboard = ranges
         found = np.isfinite(ranges)
         if not found.any():
@@ -445,17 +452,17 @@ class AltitudeChoice:
     """
 
     altitude: float
-    reason: str
-    source: str
+    reason: PingStatus
+    source: AltitudeSource
 
     @property
     def ok(self) -> bool:
         """True when ``altitude`` may be used."""
-        return self.reason == OK
+        return self.reason == PingStatus.OK
 
 
 def select_altitude(
-    source: str, topic: AltitudeLookup | None, sonar: SonarAltitude | None
+    source: AltitudeSource | str, topic: AltitudeLookup | None, sonar: SonarAltitude | None
 ) -> AltitudeChoice:
     """The altitude for a ping under ``altitude_source`` = ``source``.
 
@@ -467,17 +474,20 @@ def select_altitude(
     if source not in ALTITUDE_SOURCES:
         raise ValueError(f"altitude_source must be one of {', '.join(ALTITUDE_SOURCES)}, "
                          f"got {source!r}")
-    if source != "sonar" and topic is None:
+    source = AltitudeSource(source)
+    topic_, sonar_ = AltitudeSource.TOPIC, AltitudeSource.SONAR
+    if source is not sonar_ and topic is None:
         raise ValueError(f"altitude_source {source} needs the topic's lookup")
-    if source != "topic" and sonar is None:
+    if source is not topic_ and sonar is None:
         raise ValueError(f"altitude_source {source} needs the sonar's estimate")
-    if topic is not None and (source == "topic" or (source == "topic_then_sonar" and topic.ok)):
-        return AltitudeChoice(topic.altitude, topic.reason, "topic")
+    if topic is not None and (source is topic_ or (
+            source is AltitudeSource.TOPIC_THEN_SONAR and topic.ok)):
+        return AltitudeChoice(topic.altitude, topic.reason, topic_)
     if sonar is not None and sonar.usable:
-        return AltitudeChoice(sonar.altitude, OK, "sonar")
-    if source == "sonar" or topic is None:
-        return AltitudeChoice(math.nan, NO_SONAR_ALTITUDE, "sonar")
-    return AltitudeChoice(math.nan, topic.reason, "topic")
+        return AltitudeChoice(sonar.altitude, PingStatus.OK, sonar_)
+    if source is sonar_ or topic is None:
+        return AltitudeChoice(math.nan, NO_SONAR_ALTITUDE, sonar_)
+    return AltitudeChoice(math.nan, topic.reason, topic_)
 
 
 def range_fields(estimate: SonarAltitude, config: CanonicalConfig, n_samples: int) -> dict:

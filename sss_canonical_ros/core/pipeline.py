@@ -45,7 +45,7 @@ from sss_canonical_ros.core.bottom import (
     select_altitude,
 )
 from sss_canonical_ros.core.config import CanonicalConfig
-from sss_canonical_ros.core.enums import AltitudeSource
+from sss_canonical_ros.core.enums import AltitudeSource, PingStatus, PoseStatus
 from sss_canonical_ros.core.geometry import GroundGrid
 from sss_canonical_ros.core.parameters import Parameters
 from sss_canonical_ros.core.pose import NAN_POSE, NO_POSE, Pose, PoseLookup, pitch_for_altitude
@@ -68,25 +68,25 @@ class PingDecision:
     """
 
     altitude: float
-    reason: str
+    reason: PingStatus
     source: AltitudeSource
     slant_resolution: float
     topic_altitude: float = math.nan
     sonar: SonarAltitude | None = None
     slant_resolution_from: str = "parameter"
     pose: Pose = NAN_POSE
-    pose_reason: str = NO_POSE
+    pose_reason: PoseStatus = NO_POSE
     roll_deg: float = 0.0
 
     @property
     def ok(self) -> bool:
         """True when the ping has an altitude and can be transformed."""
-        return self.reason == "ok"
+        return self.reason == PingStatus.OK
 
     @property
     def has_pose(self) -> bool:
         """True when the ping has a pose (its position at least)."""
-        return self.pose_reason == "ok"
+        return self.pose_reason == PoseStatus.OK
 
 
 class TransformSet:
@@ -148,7 +148,7 @@ class PingPipeline:
     Feed pings in their order (the sonar estimator and an adaptive law learn across pings).
 
     >>> pipe = PingPipeline({"altitude_source": "topic", "slant_resolution": 0.05})
-    >>> d = pipe.decide(np.ones(400), AltitudeLookup(5.0, "ok", 0.0))
+    >>> d = pipe.decide(np.ones(400), AltitudeLookup(5.0, PingStatus.OK, 0.0))
     >>> d.ok, d.altitude, str(d.source), d.slant_resolution
     (True, 5.0, 'topic', 0.05)
     >>> pipe.canonicalize(np.ones((1, 400)), np.array([d.altitude]), d.slant_resolution).shape
@@ -215,7 +215,8 @@ class PingPipeline:
         """
         dr = self.slant_resolution(slant_resolution)
         source = self.altitude_source
-        lookup = topic if topic is not None else AltitudeLookup(math.nan, "no_altitude", math.nan)
+        lookup = topic if topic is not None else AltitudeLookup(
+            math.nan, PingStatus.NO_ALTITUDE, math.nan)
         topic_altitude = lookup.altitude if lookup.ok else math.nan
         sonar = None
         if source is not AltitudeSource.TOPIC:
@@ -223,13 +224,13 @@ class PingPipeline:
             sonar = estimator(row, pitch_for_altitude(pose, pitch_deg))
             if source is AltitudeSource.TOPIC_THEN_SONAR and lookup.ok and self.calibrate:
                 estimator.calibrate(lookup.altitude)  # core.bottom: the recorded altitude
-        choice = select_altitude(source.value, lookup, sonar)
+        choice = select_altitude(source, lookup, sonar)
         if pose is None or not pose.ok:
             ping_pose, pose_reason, roll = NAN_POSE, (pose.reason if pose else NO_POSE), 0.0
         else:
             ping_pose, pose_reason = pose.pose, pose.reason
             roll = ping_pose.roll_deg if self.use_attitude and ping_pose.has_attitude else 0.0
-        return PingDecision(choice.altitude, choice.reason, AltitudeSource(choice.source), dr,
+        return PingDecision(choice.altitude, choice.reason, choice.source, dr,
                             topic_altitude, sonar, self.slant_resolution_from(slant_resolution),
                             ping_pose, pose_reason, roll)
 

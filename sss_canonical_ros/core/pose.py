@@ -37,6 +37,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from sss_canonical_ros.core.enums import PoseStatus
 from sss_canonical_ros.core.stamped import StampedSamples
 
 __all__ = [
@@ -57,9 +58,9 @@ __all__ = [
     "yaw_to_heading",
 ]
 
-OK = "ok"
-NO_POSE = "no_pose"
-STALE_POSE = "stale_pose"
+OK = PoseStatus.OK
+NO_POSE = PoseStatus.NO_POSE
+STALE_POSE = PoseStatus.STALE_POSE
 
 
 class Pose(NamedTuple):
@@ -88,7 +89,7 @@ class PoseLookup(NamedTuple):
     """The answer for one ping: ``pose`` (NaN fields unless ``ok``), ``reason``, ``age`` (s)."""
 
     pose: Pose
-    reason: str
+    reason: PoseStatus
     age: float
 
     @property

@@ -10,22 +10,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-__all__ = ["SKIP_REASONS", "PingStats", "StatsReport"]
+from sss_canonical_ros.core.enums import SKIP_REASONS, DiagnosticLevel, PingStatus
 
-#: Why a ping was not turned into a canonical row (the altitude reasons come from core.altitude,
-#: ``no_sonar_altitude`` from core.bottom with ``altitude_source: sonar``, ``oversized_grid`` for a
-#: ping that would fix a grid beyond core.config.MAX_BINS_PER_SIDE).
-SKIP_REASONS: tuple[str, ...] = (
-    "bad_message", "no_altitude", "stale_altitude", "invalid_altitude", "no_sonar_altitude",
-    "oversized_grid",
-)
+__all__ = ["SKIP_REASONS", "PingStats", "StatsReport"]
 
 
 @dataclass(frozen=True)
 class StatsReport:
     """One diagnostics report: ``level`` (ok, warn, error), a one-line ``message``, key-values."""
 
-    level: str
+    level: DiagnosticLevel
     message: str
     values: dict[str, str]
 
@@ -39,7 +33,8 @@ class PingStats:
     altitudes_in: int = 0
     altitudes_refused: int = 0  # stamped too far in the future (core.altitude.FUTURE_TOLERANCE)
     altitudes_from_sonar: int = 0  # pings whose altitude came from the sonar's own estimate
-    skipped: dict[str, int] = field(default_factory=lambda: dict.fromkeys(SKIP_REASONS, 0))
+    skipped: dict[PingStatus, int] = field(
+        default_factory=lambda: dict.fromkeys(SKIP_REASONS, 0))
     altitude_age: float = math.nan  # s, of the last ping that got an altitude
     altitude: float = math.nan  # m, likewise
     last_skip: str = ""  # why the last skipped ping was skipped, in words
@@ -85,13 +80,13 @@ class PingStats:
         else:
             self.pings_without_pose += 1
 
-    def count_skip(self, reason: str, detail: str = "") -> None:
+    def count_skip(self, reason: PingStatus, detail: str = "") -> None:
         """One ping skipped for ``reason`` (one of :data:`SKIP_REASONS`)."""
         if reason not in self.skipped:
             raise ValueError(
-                f"skip reason must be one of {', '.join(SKIP_REASONS)}, got {reason!r}"
+                f"skip reason must be one of {', '.join(SKIP_REASONS)}, got {str(reason)!r}"
             )
-        self.skipped[reason] += 1
+        self.skipped[PingStatus(reason)] += 1
         self.last_skip = f"{reason}: {detail}" if detail else reason
 
     @property
@@ -105,13 +100,14 @@ class PingStats:
         mean_ms = 1e3 * self._period_time_sum / n_out if n_out else math.nan
         max_ms = 1e3 * self._period_time_max if n_out else math.nan
         if n_in and not n_out:
-            level, message = "error", f"no ping got through ({self.last_skip})"
+            level, message = DiagnosticLevel.ERROR, f"no ping got through ({self.last_skip})"
         elif n_in > n_out:
-            level, message = "warn", f"skipped {n_in - n_out} of {n_in} pings ({self.last_skip})"
+            level = DiagnosticLevel.WARN
+            message = f"skipped {n_in - n_out} of {n_in} pings ({self.last_skip})"
         elif n_in:
-            level, message = "ok", f"{n_out} pings processed"
+            level, message = DiagnosticLevel.OK, f"{n_out} pings processed"
         else:
-            level, message = "ok", "no pings received"
+            level, message = DiagnosticLevel.OK, "no pings received"
         values = {
             "pings_in": str(self.pings_in),
             "pings_out": str(self.pings_out),

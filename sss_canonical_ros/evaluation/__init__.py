@@ -29,8 +29,10 @@ from sss_canonical_ros.evaluation.pairs import (
 )
 from sss_canonical_ros.evaluation.protocol import HistogramPixels, Protocol, to_8bit
 from sss_canonical_ros.evaluation.report import (
+    Comparison,
     Evaluation,
     EvaluationOptions,
+    Improvement,
     PairScores,
     compare,
     evaluate_folder,
@@ -40,9 +42,11 @@ from sss_canonical_ros.evaluation.report import (
 )
 
 __all__ = [
+    "Comparison",
     "Evaluation",
     "EvaluationOptions",
     "HistogramPixels",
+    "Improvement",
     "Protocol",
     "orient_pair",
     "pair_rotation_deg",

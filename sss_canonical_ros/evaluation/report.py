@@ -15,18 +15,20 @@ JSON of one folder (``sss-canonical evaluate DIR --json FILE``)::
 
 NaN (an all-zero patch, no match at all) is written as null; without OpenCV ``sift`` and
 ``orb`` are null. Summary accuracies pool the pairs: all correct matches over all matches.
-``comparison`` (pairs matched by file name) holds ``baseline`` (its folder), ``n_pairs`` and,
-per metric, ``proportion_improved`` (pairs better than their baseline pair: higher correlation
-or accuracy, lower distance) and ``average_improvement``, the paper's rho on the means over the
-matched pairs: ``(R' - R) / R`` for correlation and accuracy, ``(d - d') / d`` for distances.
+``comparison`` (pairs matched by file name, a :class:`Comparison`) holds ``baseline`` (its
+folder), ``n_pairs`` and, per metric, ``proportion_improved`` (pairs better than their baseline
+pair: higher correlation or accuracy, lower distance) and ``average_improvement``, the paper's
+rho on the means over the matched pairs: ``(R' - R) / R`` for correlation and accuracy,
+``(d - d') / d`` for distances (an :class:`Improvement`; ``sift``/``orb`` null without them).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -60,8 +62,10 @@ from sss_canonical_ros.evaluation.protocol import (
 )
 
 __all__ = [
+    "Comparison",
     "Evaluation",
     "EvaluationOptions",
+    "Improvement",
     "PairScores",
     "compare",
     "evaluate_folder",
@@ -226,10 +230,11 @@ class Evaluation:
             "orb_accuracy": _finite(self.accuracy("orb")),
         }
 
-    def to_dict(self, baseline: Evaluation | None = None) -> dict:
-        out = {"pairs": [p.to_dict() for p in self.pairs], "summary": self.summary()}
+    def to_dict(self, baseline: Evaluation | None = None) -> dict[str, Any]:
+        out: dict[str, Any] = {"pairs": [p.to_dict() for p in self.pairs],
+                               "summary": self.summary()}
         if baseline is not None:
-            out["comparison"] = compare(self, baseline)
+            out["comparison"] = compare(self, baseline).to_dict()
         return out
 
 
@@ -274,8 +279,62 @@ def _accuracy_of(result: MatchResult | None) -> float:
     return result.correct / result.total if result and result.total else 0.0
 
 
-def compare(evaluation: Evaluation, baseline: Evaluation) -> dict:
-    """The comparison object (module docstring), pairs matched by name."""
+@dataclass(frozen=True)
+class Improvement:
+    """One metric of a method against its baseline (module docstring); None where undefined
+    (no finite pair, a zero baseline)."""
+
+    proportion_improved: float | None
+    """Fraction of the matched pairs that did better than their baseline pair."""
+    average_improvement: float | None
+    """The paper's rho on the means over the matched pairs."""
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """A method's scores against a baseline's, pairs matched by name (module docstring)."""
+
+    baseline: str
+    """The baseline's folder."""
+    n_pairs: int
+    correlation: Improvement
+    chi_square: Improvement
+    kl_divergence: Improvement
+    sift: Improvement | None
+    """None unless both were scored with the descriptors; likewise ``orb``."""
+    orb: Improvement | None
+
+    def metric(self, name: str) -> Improvement | None:
+        """The :class:`Improvement` of ``name`` (a metric or a descriptor)."""
+        value: Improvement | None = getattr(self, name)
+        return value
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``comparison`` object of the JSON (module docstring), in this field order."""
+        return asdict(self)
+
+
+def _improvement(new: np.ndarray, old: np.ndarray, higher: bool) -> Improvement:
+    ok = np.isfinite(new) & np.isfinite(old)
+    better = new[ok] > old[ok] if higher else new[ok] < old[ok]
+    m_new, m_old = (float(a[ok].mean()) if ok.any() else math.nan for a in (new, old))
+    rho = (m_new - m_old) / m_old if higher else (m_old - m_new) / m_old
+    return Improvement(_finite(float(better.mean()) if ok.any() else math.nan),
+                       _finite(rho if m_old else math.nan))
+
+
+def _descriptor_improvement(mine: Sequence[MatchResult | None],
+                            base: Sequence[MatchResult | None]) -> Improvement:
+    new = np.array([_accuracy_of(r) for r in mine])
+    old = np.array([_accuracy_of(r) for r in base])
+    acc_new, acc_old = _pooled(mine), _pooled(base)
+    return Improvement(float(np.mean(new > old)),
+                       _finite((acc_new - acc_old) / acc_old if acc_old else math.nan))
+
+
+def compare(evaluation: Evaluation, baseline: Evaluation) -> Comparison:
+    """The comparison of ``evaluation`` with ``baseline`` (module docstring), pairs matched by
+    name."""
     base = baseline.by_name()
     names = [p.name for p in evaluation.pairs if p.name in base]
     if not names:
@@ -283,31 +342,21 @@ def compare(evaluation: Evaluation, baseline: Evaluation) -> dict:
             f"no pair of {evaluation.source} has a namesake in the baseline {baseline.source}"
         )
     mine = evaluation.by_name()
-    out: dict = {"baseline": baseline.source, "n_pairs": len(names)}
-    for metric, higher in _HIGHER.items():
-        new = np.array([getattr(mine[n], metric) for n in names], dtype=np.float64)
-        old = np.array([getattr(base[n], metric) for n in names], dtype=np.float64)
-        ok = np.isfinite(new) & np.isfinite(old)
-        better = new[ok] > old[ok] if higher else new[ok] < old[ok]
-        m_new, m_old = (float(a[ok].mean()) if ok.any() else math.nan for a in (new, old))
-        rho = (m_new - m_old) / m_old if higher else (m_old - m_new) / m_old
-        out[metric] = {
-            "proportion_improved": _finite(float(better.mean()) if ok.any() else math.nan),
-            "average_improvement": _finite(rho if m_old else math.nan),
-        }
-    for d in DESCRIPTORS:
-        if not (evaluation.descriptors and baseline.descriptors):
-            out[d] = None
-            continue
-        new = np.array([_accuracy_of(getattr(mine[n], d)) for n in names])
-        old = np.array([_accuracy_of(getattr(base[n], d)) for n in names])
-        acc_new = _pooled([getattr(mine[n], d) for n in names])
-        acc_old = _pooled([getattr(base[n], d) for n in names])
-        out[d] = {
-            "proportion_improved": float(np.mean(new > old)),
-            "average_improvement": _finite((acc_new - acc_old) / acc_old if acc_old else math.nan),
-        }
-    return out
+    metrics = {
+        metric: _improvement(np.array([getattr(mine[n], metric) for n in names], np.float64),
+                             np.array([getattr(base[n], metric) for n in names], np.float64),
+                             higher)
+        for metric, higher in _HIGHER.items()
+    }
+    both = evaluation.descriptors and baseline.descriptors
+    descriptors = {
+        d: _descriptor_improvement([getattr(mine[n], d) for n in names],
+                                   [getattr(base[n], d) for n in names]) if both else None
+        for d in DESCRIPTORS
+    }
+    return Comparison(baseline.source, len(names), metrics["correlation"],
+                      metrics["chi_square"], metrics["kl_divergence"], descriptors["sift"],
+                      descriptors["orb"])
 
 
 def _pooled(results: Sequence[MatchResult | None]) -> float:
@@ -343,6 +392,64 @@ def _best(values: list[float], higher: bool) -> set[int]:
     return {i for i, v in enumerate(arr) if v == best}
 
 
+_Rows = list[tuple[str, Evaluation]]
+
+
+def _mark(text: str, i: int, best: set[int]) -> str:
+    return text + " *" if i in best else text
+
+
+def _improved(comparison: Comparison | None, metric: str) -> tuple[str, str]:
+    """``(proportion improved, average improvement)`` cells of one method, "-" without one."""
+    m = comparison.metric(metric) if comparison is not None else None
+    if m is None:
+        return "-", "-"
+    return _pct(m.proportion_improved), _pct(m.average_improvement)
+
+
+def _correlation_table(rows_all: _Rows, comps: dict[str, Comparison | None]) -> str:
+    means = [ev.mean("correlation") for _, ev in rows_all]
+    best = _best(means, True)
+    rows = []
+    for i, (name, _ev) in enumerate(rows_all):
+        improved, average = _improved(comps[name], "correlation")
+        rows.append([name, improved, _mark(_num(means[i]), i, best), average])
+    return _table("TABLE I: correlation (higher is better)",
+                  ["Method", "Improved patches", "Average similarity", "Average improvement"],
+                  rows)
+
+
+def _distance_table(rows_all: _Rows, comps: dict[str, Comparison | None]) -> str:
+    rows = []
+    for metric, label in (("chi_square", "Chi-square"), ("kl_divergence", "KL-divergence")):
+        means = [ev.mean(metric) for _, ev in rows_all]
+        best = _best(means, False)
+        for i, (name, _ev) in enumerate(rows_all):
+            improved, average = _improved(comps[name], metric)
+            rows.append([label if i == 0 else "", name, improved,
+                         _mark(_num(means[i]), i, best), average])
+    return _table("TABLE II: histogram distance (lower is better)",
+                  ["Distance metric", "Method", "Improved patches", "Average score",
+                   "Average decrease"], rows)
+
+
+def _descriptor_table(rows_all: _Rows) -> str:
+    if not all(ev.descriptors for _, ev in rows_all):
+        return ("TABLE III: skipped, SIFT and ORB were not computed (OpenCV is not "
+                "installed: pip install 'sss_canonical_ros[eval]', or --no-descriptors)")
+    rows = []
+    for d in DESCRIPTORS:
+        accs = [ev.accuracy(d) for _, ev in rows_all]
+        best = _best(accs, True)
+        for i, (name, ev) in enumerate(rows_all):
+            total, correct = ev.matches(d)
+            rows.append([d.upper() if i == 0 else "", name, str(total), str(correct),
+                         _mark(_pct(accs[i]), i, best)])
+    return _table("TABLE III: descriptor matching at the annotated keypoints",
+                  ["Descriptors", "Method", "Total matches", "Correct matches", "Accuracy"],
+                  rows)
+
+
 def format_tables(
     methods: Sequence[tuple[str, Evaluation]], baseline: tuple[str, Evaluation] | None = None
 ) -> str:
@@ -356,60 +463,8 @@ def format_tables(
         name: (compare(ev, baseline[1]) if baseline and ev is not baseline[1] else None)
         for name, ev in rows_all
     }
-
-    def mark(text: str, i: int, best: set[int]) -> str:
-        return text + " *" if i in best else text
-
-    # Table I: correlation
-    means = [ev.mean("correlation") for _, ev in rows_all]
-    best = _best(means, True)
-    rows = []
-    for i, (name, _ev) in enumerate(rows_all):
-        c = comps[name]
-        rows.append([
-            name,
-            _pct(c["correlation"]["proportion_improved"]) if c else "-",
-            mark(_num(means[i]), i, best),
-            _pct(c["correlation"]["average_improvement"]) if c else "-",
-        ])
-    out = [_table("TABLE I: correlation (higher is better)",
-                  ["Method", "Improved patches", "Average similarity", "Average improvement"],
-                  rows)]
-
-    # Table II: histogram distances
-    rows = []
-    for metric, label in (("chi_square", "Chi-square"), ("kl_divergence", "KL-divergence")):
-        means = [ev.mean(metric) for _, ev in rows_all]
-        best = _best(means, False)
-        for i, (name, _ev) in enumerate(rows_all):
-            c = comps[name]
-            rows.append([
-                label if i == 0 else "",
-                name,
-                _pct(c[metric]["proportion_improved"]) if c else "-",
-                mark(_num(means[i]), i, best),
-                _pct(c[metric]["average_improvement"]) if c else "-",
-            ])
-    out.append(_table("TABLE II: histogram distance (lower is better)",
-                      ["Distance metric", "Method", "Improved patches", "Average score",
-                       "Average decrease"], rows))
-
-    # Table III: descriptors
-    if all(ev.descriptors for _, ev in rows_all):
-        rows = []
-        for d in DESCRIPTORS:
-            accs = [ev.accuracy(d) for _, ev in rows_all]
-            best = _best(accs, True)
-            for i, (name, ev) in enumerate(rows_all):
-                total, correct = ev.matches(d)
-                rows.append([d.upper() if i == 0 else "", name, str(total), str(correct),
-                             mark(_pct(accs[i]), i, best)])
-        out.append(_table("TABLE III: descriptor matching at the annotated keypoints",
-                          ["Descriptors", "Method", "Total matches", "Correct matches",
-                           "Accuracy"], rows))
-    else:
-        out.append("TABLE III: skipped, SIFT and ORB were not computed (OpenCV is not "
-                   "installed: pip install 'sss_canonical_ros[eval]', or --no-descriptors)")
+    out = [_correlation_table(rows_all, comps), _distance_table(rows_all, comps),
+           _descriptor_table(rows_all)]
     first = rows_all[0][1] if rows_all else None
     if first is not None:
         turned = ", ".join(f"{name} {sum(p.turned for p in ev.pairs)}/{len(ev.pairs)}"

@@ -52,7 +52,7 @@ import numpy as np
 
 from sss_canonical_ros.core.altitude import AltitudeBuffer, AltitudeLookup
 from sss_canonical_ros.core.bottom import SonarAltitude
-from sss_canonical_ros.core.enums import AltitudeSource
+from sss_canonical_ros.core.enums import AltitudeSource, PingStatus, PoseStatus
 from sss_canonical_ros.core.pipeline import PingPipeline
 from sss_canonical_ros.core.pose import (
     NAN_POSE,
@@ -84,7 +84,9 @@ __all__ = [
     "read_survey",
 ]
 
-BAD_MESSAGE = "bad_message"
+BAD_MESSAGE = PingStatus.BAD_MESSAGE
+#: A ping read but not yet associated has no altitude (yet): the association replaces it.
+_UNASSOCIATED = PingStatus.NO_ALTITUDE
 DEFAULT_PING_TOPIC = "/sss/raw"
 DEFAULT_ALTITUDE_TOPIC = "/altitude"
 XTF_FRAME_ID = "sss"
@@ -100,7 +102,8 @@ class SurveyPing:
 
     ``row`` is the ``(2n,)`` display row in its native sample type (empty for a bad message);
     ``altitude`` is NaN unless ``reason`` is ``ok``; ``reason`` is ``ok``, an AltitudeBuffer
-    reason (``no_altitude``, ``stale_altitude``, ``invalid_altitude``) or ``bad_message``;
+    reason (``no_altitude``, ``stale_altitude``, ``invalid_altitude``), the sonar's
+    ``no_sonar_altitude`` or ``bad_message`` (:class:`~sss_canonical_ros.core.enums.PingStatus`);
     ``slant_resolution`` (m) is the one the pipeline transforms the ping with (the input's
     own from XTF, Sidescan and RawSonarImage unless the parameter is given; None only before
     the decision and for a bad message). ``detail`` says what was wrong with a bad message.
@@ -113,7 +116,7 @@ class SurveyPing:
     frame_id: str
     row: np.ndarray
     altitude: float
-    reason: str
+    reason: PingStatus
     slant_resolution: float | None
     detail: str = ""
     pitch: float = 0.0  # deg (REP 103: positive nose down), the ping's own record (XTF), else 0
@@ -122,18 +125,18 @@ class SurveyPing:
     sonar: SonarAltitude | None = None
     slant_resolution_from: str = ""  # parameter, input or default (core.pipeline.PingDecision)
     pose: Pose = NAN_POSE  # the pose at the ping's stamp (NaN fields unless pose_reason is ok)
-    pose_reason: str = NO_POSE  # ok, no_pose or stale_pose (core.pose)
+    pose_reason: PoseStatus = NO_POSE  # ok, no_pose or stale_pose (core.pose)
     roll_deg: float = 0.0  # the roll the beam pattern takes (the pipeline's decision; 0: level)
 
     @property
     def has_pose(self) -> bool:
         """True when the ping has a pose."""
-        return self.pose_reason == "ok"
+        return self.pose_reason == PoseStatus.OK
 
     @property
     def ok(self) -> bool:
         """True when the ping has an altitude and can be transformed."""
-        return self.reason == "ok"
+        return self.reason == PingStatus.OK
 
 
 def ns_to_seconds(stamp_ns: int) -> float:
@@ -424,7 +427,8 @@ class Survey:
                     continue
                 stamp = ping.stamp_ns if ping.stamp_ns is not None else t
                 yield SurveyPing(
-                    stamp, t, ping.frame_id, ping.row, math.nan, "", ping.slant_resolution
+                    stamp, t, ping.frame_id, ping.row, math.nan, _UNASSOCIATED,
+                    ping.slant_resolution
                 )
             elif m.topic == self.pose_topic:
                 try:
@@ -458,8 +462,10 @@ class Survey:
             pose, reason = NAN_POSE, NO_POSE
             if event is not None:
                 s = event.sample
-                pose, reason = Pose(s.x, s.y, s.heading_deg, s.roll_deg, s.pitch_deg), "ok"
-            yield SurveyPing(t, t, XTF_FRAME_ID, p.row, math.nan, "", p.slant_resolution,
+                pose = Pose(s.x, s.y, s.heading_deg, s.roll_deg, s.pitch_deg)
+                reason = PoseStatus.OK
+            yield SurveyPing(t, t, XTF_FRAME_ID, p.row, math.nan, _UNASSOCIATED,
+                             p.slant_resolution,
                              pitch=-p.pitch, pose=pose, pose_reason=reason)  # REP 103
 
     def __iter__(self) -> Iterator[SurveyPing]:
@@ -508,7 +514,7 @@ def _associate(events: Iterator[SurveyPing | _Altitude | _Pose], buffer: Altitud
     pose_wait_ns = int((poses.max_age if poses is not None else 0.0) * 1e9)
 
     def resolve(p: SurveyPing) -> SurveyPing:
-        if p.reason:  # a bad message: nothing to look up
+        if p.reason == BAD_MESSAGE:  # nothing to look up
             return p
         stamp = ns_to_seconds(p.stamp_ns)
         look = buffer.at(stamp)
@@ -519,7 +525,7 @@ def _associate(events: Iterator[SurveyPing | _Altitude | _Pose], buffer: Altitud
                        pose_reason=where.reason)
 
     def ready(head: SurveyPing, now: int) -> bool:
-        if head.reason or len(pending) > MAX_PENDING:
+        if head.reason == BAD_MESSAGE or len(pending) > MAX_PENDING:
             return True
         stamp = ns_to_seconds(head.stamp_ns)
         altitude = newest >= stamp or now > head.stamp_ns + wait_ns

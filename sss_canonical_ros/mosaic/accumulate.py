@@ -37,7 +37,6 @@ spool holds what the tiles hold.
 
 from __future__ import annotations
 
-import enum
 import math
 import os
 import tempfile
@@ -48,6 +47,7 @@ from typing import IO
 
 import numpy as np
 
+from sss_canonical_ros.core.enums import StrEnum
 from sss_canonical_ros.mosaic.grid import DEFAULT_TILE, MosaicError, RasterGrid, TileLattice
 
 __all__ = [
@@ -66,8 +66,9 @@ MAX_POINTS = 1 << 22
 DEFAULT_MAX_GAP = 5.0
 
 
-class Blend(enum.Enum):
-    """How the bins falling in one pixel make its value (module docstring)."""
+class Blend(StrEnum):
+    """How the bins falling in one pixel make its value (module docstring); a ``str`` enum,
+    so a GeoTIFF tag or a manifest holds the plain value."""
 
     WEIGHTED = "weighted"
     NEAREST = "nearest"

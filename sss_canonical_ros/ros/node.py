@@ -71,7 +71,7 @@ from sss_canonical_ros.core.altitude import (
     stamp_gap_hint,
 )
 from sss_canonical_ros.core.bottom import range_fields
-from sss_canonical_ros.core.enums import AltitudeSource
+from sss_canonical_ros.core.enums import AltitudeSource, DiagnosticLevel, PingStatus
 from sss_canonical_ros.core.geometry import GroundGrid
 from sss_canonical_ros.core.parameters import (
     NODE_NAME,
@@ -127,9 +127,8 @@ OUTPUT_QOS = _profile(OUTPUT)
 
 #: Message class on the pose topic for each ``pose_type`` (docs/spec.md section 6.1).
 POSE_MESSAGES: dict[str, type] = {"odometry": Odometry, "pose_stamped": PoseStamped}
-_LEVELS = {
-    "ok": DiagnosticStatus.OK, "warn": DiagnosticStatus.WARN, "error": DiagnosticStatus.ERROR
-}
+_LEVELS = {DiagnosticLevel.OK: DiagnosticStatus.OK, DiagnosticLevel.WARN: DiagnosticStatus.WARN,
+           DiagnosticLevel.ERROR: DiagnosticStatus.ERROR}
 _TRANSFORM_FIELDS = tuple(p.name for p in PARAMETERS if p.transform)
 _NAMES = frozenset(p.name for p in PARAMETERS)
 DIAGNOSTICS_PERIOD = 1.0  # s
@@ -235,17 +234,17 @@ class SssCanonicalNode(Node):
         try:
             raw = image_to_ping(msg, self._params.input_layout)
         except PingFormatError as e:
-            self._skip("bad_message", str(e))
+            self._skip(PingStatus.BAD_MESSAGE, str(e))
             return
         stamp = stamp_seconds(msg.header.stamp)
         self._samples_per_side = raw.shape[0] // 2
         try:
             canonical, lookup, choice = self._process(raw, stamp, msg.header)
         except GridError as e:  # it would fix a grid too large: the next sane ping may fix it
-            self._skip("oversized_grid", str(e))
+            self._skip(PingStatus.OVERSIZED_GRID, str(e))
             return
         except ValueError as e:  # a ping the transform cannot take; never a crash
-            self._skip("bad_message", str(e))
+            self._skip(PingStatus.BAD_MESSAGE, str(e))
             return
         if canonical is None:
             age = f", newest altitude {lookup.age:.3f} s old" if lookup.age > 0 else ""
@@ -304,7 +303,7 @@ class SssCanonicalNode(Node):
         self._pose_pub.publish(out)
         self._stats.count_ping_pose(True, self._poses.at(stamp_seconds(header.stamp)).age)
 
-    def _skip(self, reason: str, detail: str) -> None:
+    def _skip(self, reason: PingStatus, detail: str) -> None:
         self._stats.count_skip(reason, detail)
         self.get_logger().warning(
             f"ping skipped, {reason}: {detail}", throttle_duration_sec=5.0

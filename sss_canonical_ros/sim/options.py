@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sss_canonical_ros.core.config import FIXED_LAWS
+from sss_canonical_ros.core.enums import Law
 from sss_canonical_ros.errors import SimulationError
 
 __all__ = ["ALTITUDE_PROFILES", "ENCODINGS", "SurveyOptions"]
@@ -54,8 +55,9 @@ class SurveyOptions:
     """constant, sine (one period over the line, phase shifted per line) or ramp."""
     altitude_amplitude: float = 1.0
     """Peak deviation from the base altitude for sine and ramp, m."""
-    law: str = "cos2"
-    """Lambertian law of the seafloor's backscatter: none, cos, cos2 or cot."""
+    law: Law = Law.COS2
+    """Lambertian law of the seafloor's backscatter: none, cos, cos2 or cot (a name is
+    taken too and made the :class:`~sss_canonical_ros.core.enums.Law`)."""
     beam_width_deg: float = 60.0
     """One-way -3 dB vertical beam width, degrees."""
     depression_deg: float = 30.0
@@ -125,6 +127,7 @@ class SurveyOptions:
             if not 0.0 <= _number(name, getattr(self, name)) <= 20.0:
                 raise SimulationError(f"{name} must be in [0, 20], got {getattr(self, name)!r}")
         _choice("law", self.law, FIXED_LAWS)
+        object.__setattr__(self, "law", Law(self.law))  # frozen: the checked name, as the enum
         _choice("altitude_profile", self.altitude_profile, ALTITUDE_PROFILES)
         _choice("encoding", self.encoding, tuple(ENCODINGS))
         if not 0.0 < _number("beam_width_deg", self.beam_width_deg) < 180.0:

@@ -167,6 +167,7 @@ def _write_correspondences(path: Path, survey: Survey, overwrite: bool) -> None:
 
 def _survey_metadata(survey: Survey) -> dict:
     opts = dataclasses.asdict(survey.options)
+    opts["law"] = str(opts["law"])  # YAML's safe dumper knows no enum
     if opts["altitudes"] is not None:
         opts["altitudes"] = list(opts["altitudes"])
     return {
