@@ -58,7 +58,7 @@ def main() -> None:
                 t(row, h)
         return go
 
-    def batch(c: CanonicalConfig):
+    def chunk(c: CanonicalConfig):
         return lambda: CanonicalTransform(c)(rows, alts)
 
     def sonar():
@@ -77,12 +77,12 @@ def main() -> None:
           "uptime)")
     print(f"{'case':<34} {'us/ping':>9} {'ratio':>7}")
     base_stream = median_time(stream(cfg), args.repeats) / k * 1e6
-    base_batch = median_time(batch(cfg), args.repeats) / k * 1e6
+    base_chunk = median_time(chunk(cfg), args.repeats) / k * 1e6
     cases = [
         ("cos2, streamed (baseline)", base_stream, base_stream),
         ("adaptive, streamed", median_time(stream(adaptive), args.repeats) / k * 1e6, base_stream),
-        ("cos2, one batch (baseline)", base_batch, base_batch),
-        ("adaptive, one batch", median_time(batch(adaptive), args.repeats) / k * 1e6, base_batch),
+        ("cos2, one chunk (baseline)", base_chunk, base_chunk),
+        ("adaptive, one chunk", median_time(chunk(adaptive), args.repeats) / k * 1e6, base_chunk),
         ("sonar altitude estimator", median_time(sonar, args.repeats) / k * 1e6, base_stream),
         ("mapping 50 points both ways", median_time(mapped, args.repeats) / k * 1e6, base_stream),
     ]

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Core benchmark: single-ping latency and batch throughput of the canonical transform.
+"""Core benchmark: single-ping latency and chunk throughput of the canonical transform.
 
 Baseline, run in the same process: a direct per-output-bin Python loop of the paper's
 Algorithm 1 (for each canonical bin, find the slant samples whose ground footprints overlap it,
@@ -77,13 +77,13 @@ def main() -> None:
     args = ap.parse_args()
     rng = np.random.default_rng(0)
     sizes = (1024, 2048, 4096, 8192, 20816)
-    batch = 200 if args.quick else 1000
+    chunk = 200 if args.quick else 1000
     singles = 50 if args.quick else 300
     print(f"canonical transform, {SLANT_RANGE:g} m slant range per side, "
           f"{GROUND_RESOLUTION} m ground bins, law cos2, beam correction on; "
           f"median of {args.repeats} runs; load {os.getloadavg()[0]:.2f}")
-    header = (f"{'samples':>9} | {'1 ping ms':>9} | {'held alt ms':>11} | {'batch pings/s':>13} | "
-              f"{'loop ms/ping':>12} | {'x loop (1 ping)':>15} | {'x loop (batch)':>14} | "
+    header = (f"{'samples':>9} | {'1 ping ms':>9} | {'held alt ms':>11} | {'chunk pings/s':>13} | "
+              f"{'loop ms/ping':>12} | {'x loop (1 ping)':>15} | {'x loop (chunk)':>14} | "
               f"{'max rel diff':>12}")
     print(header)
     print("-" * len(header))
@@ -91,8 +91,8 @@ def main() -> None:
         cfg = CanonicalConfig(slant_resolution=SLANT_RANGE / n, ground_resolution=GROUND_RESOLUTION,
                               lambertian_law="cos2")  # the law the loop baseline writes out
         transform = CanonicalTransform(cfg)
-        rows = rng.integers(0, 65535, (batch, 2 * n)).astype(np.uint16)
-        alts = rng.uniform(5.0, 15.0, batch)
+        rows = rng.integers(0, 65535, (chunk, 2 * n)).astype(np.uint16)
+        alts = rng.uniform(5.0, 15.0, chunk)
         transform(rows[:2], alts[:2])  # fixes the grid
         m = transform.grid.n_bins
 
@@ -106,7 +106,7 @@ def main() -> None:
 
         single = median_time(one_ping_loop, args.repeats) / singles
         held = median_time(held_altitude_loop, args.repeats) / singles
-        batched = median_time(lambda rows=rows, alts=alts, t=transform: t(rows, alts),
+        chunked = median_time(lambda rows=rows, alts=alts, t=transform: t(rows, alts),
                                args.repeats)
         base_pings = 1 if n > 8192 else 2
         loop = median_time(
@@ -120,9 +120,9 @@ def main() -> None:
         assert (np.isfinite(np.array(base)) == ok).all(), "baseline and core disagree on NaN"
         rel = float(np.max(np.abs(np.array(base)[ok] - ours[ok]) / np.abs(ours[ok])))
         print(f"{'2x' + str(n):>9} | {single * 1e3:9.3f} | {held * 1e3:11.3f} | "
-              f"{batch / batched:13,.0f} | {loop * 1e3:12.1f} | {loop / single:15,.0f} | "
-              f"{loop * batch / batched:14,.0f} | {rel:12.1e}")
-    print("targets: 2x8192 one ping <= 0.3 ms; 2x2048 batches >= 5,000 pings/s; >= 300x the loop")
+              f"{chunk / chunked:13,.0f} | {loop * 1e3:12.1f} | {loop / single:15,.0f} | "
+              f"{loop * chunk / chunked:14,.0f} | {rel:12.1e}")
+    print("targets: 2x8192 one ping <= 0.3 ms; 2x2048 chunks >= 5,000 pings/s; >= 300x the loop")
 
 
 if __name__ == "__main__":

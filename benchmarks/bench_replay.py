@@ -92,7 +92,7 @@ def _replay_child(bag: str, out: str, jobs: int, outputs: bool) -> None:
 
 
 def _baseline(bag: Path, limit: int) -> tuple[int, float]:
-    """Naive: decode and canonicalize each ping on its own (no batching, no caching)."""
+    """Naive: decode and canonicalize each ping on its own (no chunks, no caching)."""
     from sss_canonical_ros.core import CanonicalConfig, canonicalize
     from sss_canonical_ros.io.bags import BagWriter
     from sss_canonical_ros.io.pings import canonical_image_fields

@@ -1,4 +1,4 @@
-"""lambertian_law: adaptive (core/adaptive.py): flat output, batch == stream, bounded state."""
+"""lambertian_law: adaptive (core/adaptive.py): flat output, chunk == stream, bounded state."""
 
 from __future__ import annotations
 
@@ -105,14 +105,14 @@ def test_a_fixed_law_leaves_the_same_floor_uneven():
 
 @settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(cuts=st.lists(st.integers(1, 44), max_size=6), window=st.integers(1, 12))
-def test_a_batch_equals_the_same_pings_streamed_in_any_chunks(cuts, window):
+def test_a_chunk_equals_the_same_pings_streamed_in_smaller_chunks(cuts, window):
     rng = np.random.default_rng(3)
     alts = 3.0 + rng.uniform(0, 2, 45)
     alts[[5, 17]] = np.nan  # pings without altitude pass through without learning
     rows = _render(np.nan_to_num(alts, nan=4.0), (lambda t: 80 + 0 * t, lambda t: 20 + 60 * t),
                    rng).astype(np.uint16)
     cfg = _config(adaptive_window=window)
-    batch = canonicalize(rows, alts, cfg)
+    whole = canonicalize(rows, alts, cfg)
     one = CanonicalTransform(cfg)
     streamed = np.stack([one(row, h) for row, h in zip(rows, alts, strict=True)])
     chunked_t = CanonicalTransform(cfg)
@@ -120,9 +120,9 @@ def test_a_batch_equals_the_same_pings_streamed_in_any_chunks(cuts, window):
     chunked = np.concatenate([chunked_t(rows[a:b], alts[a:b])
                               for a, b in zip(edges, edges[1:], strict=False) if b > a])
     staged = CanonicalTransform(cfg).stages(rows, alts).canonical
-    np.testing.assert_array_equal(batch, streamed)
-    np.testing.assert_array_equal(batch, chunked)
-    np.testing.assert_array_equal(batch, staged)
+    np.testing.assert_array_equal(whole, streamed)
+    np.testing.assert_array_equal(whole, chunked)
+    np.testing.assert_array_equal(whole, staged)
 
 
 def test_state_is_bounded_and_forgets_pings_older_than_the_window():

@@ -53,17 +53,17 @@ def test_rolled_beam_matches_brute_force(params, n, altitude, roll, seed):
 
 @settings(max_examples=30, deadline=None)
 @given(params=configs, n=st.integers(2, 120), seed=st.integers(0, 2**31))
-def test_batch_with_rolls_equals_ping_by_ping(params, n, seed):
+def test_chunk_with_rolls_equals_ping_by_ping(params, n, seed):
     cfg = CanonicalConfig(**params)
     rng = np.random.default_rng(seed)
     rows = rng.integers(0, 65535, (6, 2 * n)).astype(np.uint16)
     alts = rng.uniform(0.5, 30.0, 6)
     rolls = rng.uniform(-5.0, 5.0, 6)
     rolls[1], rolls[4] = 0.0, np.nan  # level, and no attitude (level too)
-    batch = canonicalize(rows, alts, cfg, roll=rolls)
-    for row, h, r, got in zip(rows, alts, rolls, batch, strict=True):
+    chunk = canonicalize(rows, alts, cfg, roll=rolls)
+    for row, h, r, got in zip(rows, alts, rolls, chunk, strict=True):
         np.testing.assert_array_equal(got, canonicalize(row, h, cfg, roll=r))
-    np.testing.assert_array_equal(batch[4], canonicalize(rows[4], alts[4], cfg))
+    np.testing.assert_array_equal(chunk[4], canonicalize(rows[4], alts[4], cfg))
 
 
 def test_level_roll_is_the_level_transform_bit_for_bit():

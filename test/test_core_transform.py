@@ -61,16 +61,16 @@ def test_matches_brute_force_overlap(params, n, altitude, nan_fraction, seed):
 
 @settings(max_examples=40, deadline=None)
 @given(params=configs, n=st.integers(2, 120), seed=st.integers(0, 2**31))
-def test_batch_equals_ping_by_ping(params, n, seed):
+def test_chunk_equals_ping_by_ping(params, n, seed):
     cfg = CanonicalConfig(**params)
     rng = np.random.default_rng(seed)
     rows = rng.integers(0, 65535, (5, 2 * n)).astype(np.uint16)
     alts = rng.uniform(0.5, 30.0, 5)
     alts[2] = np.nan
-    batch = canonicalize(rows, alts, cfg)
-    for row, h, got in zip(rows, alts, batch, strict=True):
+    chunk = canonicalize(rows, alts, cfg)
+    for row, h, got in zip(rows, alts, chunk, strict=True):
         np.testing.assert_array_equal(got, canonicalize(row, h, cfg))
-    assert np.isnan(batch[2]).all()
+    assert np.isnan(chunk[2]).all()
 
 
 @pytest.mark.parametrize("dtype", [np.uint8, np.uint16, np.float32, np.float64])
@@ -227,7 +227,7 @@ def test_config_defaults_and_replace():
         (np.ones(11), 5.0, "width must be even"),
         (np.ones(0), 5.0, "at least one ping"),
         (np.ones((0, 10)), 5.0, "at least one ping"),
-        (np.ones((2, 2, 10)), 5.0, "one display row (2n,) or a batch (N, 2n)"),
+        (np.ones((2, 2, 10)), 5.0, "one display row (2n,) or a chunk (N, 2n)"),
         (np.ones((3, 10)), np.ones(2), "one value per ping (3,)"),
         (np.ones(10, dtype=complex), 5.0, "got dtype complex128"),
         (np.ones(10, dtype=bool), 5.0, "got dtype bool"),

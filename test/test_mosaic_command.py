@@ -11,7 +11,7 @@ import yaml
 
 from sss_canonical_ros.commands.main import main
 from sss_canonical_ros.commands.mosaic import Reprojection
-from sss_canonical_ros.replay.stream import canonical_batches
+from sss_canonical_ros.io.canonical import canonical_chunks
 from sss_canonical_ros.sim.crossing import (
     crossing_parameters,
     simulate_crossing,
@@ -142,9 +142,9 @@ def test_the_real_xtf_as_a_utm_mosaic_on_its_track(xtf_path, tmp_path, capsys):
     capsys.readouterr()
     img, (west, south, east, north), res, crs, _ = read(out)
     assert crs.to_string().startswith("EPSG:326")  # WGS 84 / UTM north
-    batches = list(canonical_batches(xtf_path))
-    reach = float(np.max(np.abs(batches[0].grid.display_offsets)))
-    x, y, h = (np.concatenate(v) for v in zip(*(b.positions for b in batches), strict=True))
+    chunks = list(canonical_chunks(xtf_path))
+    reach = float(np.max(np.abs(chunks[0].grid.display_offsets)))
+    x, y, h = (np.concatenate(v) for v in zip(*(b.positions for b in chunks), strict=True))
     ok = np.isfinite(img)
     e = west + (np.arange(img.shape[1]) + 0.5) * res
     n = north - (np.arange(img.shape[0]) + 0.5) * res

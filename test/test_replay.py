@@ -234,7 +234,7 @@ def test_xtf_and_imported_bag_replay_alike(tmp_path, xtf_path):
 
 
 def test_worker_processes_give_the_same_rows(tmp_path):
-    s = make_synthetic(n_pings=700, n=100, seed=7)  # three batches of 256
+    s = make_synthetic(n_pings=700, n=100, seed=7)  # three chunks of 256
     rows = typed_rows(s.values, np.uint16)
     msgs = [image_msg(r, t, "mono16", False) for r, t in zip(rows, s.ping_stamps, strict=True)]
     path = write_bag(tmp_path / "in", survey_messages(s, msgs, "sensor_msgs/msg/Image"))

@@ -86,7 +86,7 @@ def test_spool_streams_the_npy_body_and_maps_the_same_rows(tmp_path):
     spool.close()
 
 
-def test_columns_join_batches():
+def test_columns_join_chunks():
     c = Columns({"a": np.int64, "p": np.float64})
     assert c["a"].dtype == np.int64 and c["a"].shape == (0,)
     c.append(a=[1, 2], p=np.ones((2, 2)))

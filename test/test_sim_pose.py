@@ -15,7 +15,8 @@ from sss_canonical_ros.io.bags import open_bag
 from sss_canonical_ros.io.parameter_file import load_parameter_file
 from sss_canonical_ros.replay import replay
 from sss_canonical_ros.sim import SurveyOptions, simulate_survey, write_survey
-from sss_canonical_ros.sim.survey import canonical_config, survey_to_world
+from sss_canonical_ros.sim.options import survey_to_world
+from sss_canonical_ros.sim.survey import canonical_config
 
 OPTIONS = SurveyOptions(lines=2, pings=80, samples=400, slant_range=20.0, line_spacing=12.0,
                         altitudes=(5.0, 7.0), blocks=4, heading_deg=237.0,

@@ -1,7 +1,7 @@
 """``sss-canonical mosaic INPUT... -o MOSAIC.tif --resolution M [--crs CRS]``: a GeoTIFF mosaic.
 
 Every input (rosbag2 folder, ``.mcap`` or ``.xtf``) is read with ``replay``'s parameters and
-through its pipeline (``replay.stream``: the rows ``replay`` writes), and each canonical row is
+through its pipeline (``io.canonical``: the rows ``replay`` writes), and each canonical row is
 placed by its ping's pose (docs/spec.md section 6.1) into one raster (``mosaic.accumulate``:
 weighted mean, weight falling with the distance from the track, or ``--blend nearest``),
 written window by window as a tiled, compressed GeoTIFF with overviews (``mosaic.writer``).
@@ -32,11 +32,11 @@ import numpy as np
 from sss_canonical_ros.commands.options import add_survey_options
 from sss_canonical_ros.commands.progress import progress_bar
 from sss_canonical_ros.errors import SssCanonicalError
+from sss_canonical_ros.io.canonical import StreamCounts, canonical_chunks
 from sss_canonical_ros.io.parameter_file import resolve_parameters
 from sss_canonical_ros.mosaic.accumulate import DEFAULT_MAX_GAP, Blend, MosaicAccumulator
 from sss_canonical_ros.mosaic.grid import MosaicError
 from sss_canonical_ros.mosaic.writer import parse_crs, write_accumulated
-from sss_canonical_ros.replay.stream import StreamCounts, canonical_batches
 
 __all__ = ["MosaicSummary", "Reprojection", "add_arguments", "check_output", "make_mosaic",
            "run", "survey_crs"]
@@ -202,11 +202,11 @@ def make_mosaic(args: argparse.Namespace, bar_advance=None) -> MosaicSummary:
             counts = StreamCounts()
             summary.inputs.append((path.name, counts))
             try:
-                for batch in canonical_batches(path, given, ping_topic=args.ping_topic,
+                for chunk in canonical_chunks(path, given, ping_topic=args.ping_topic,
                                                altitude_topic=args.altitude_topic,
                                                xtf_pair=args.xtf_pair, counts=counts,
                                                progress=bar_advance):
-                    offsets = batch.grid.display_offsets
+                    offsets = chunk.grid.display_offsets
                     if acc is None:
                         acc = MosaicAccumulator(args.resolution, offsets,
                                                 blend=Blend(args.blend),
@@ -214,8 +214,8 @@ def make_mosaic(args: argparse.Namespace, bar_advance=None) -> MosaicSummary:
                                                 max_gap=args.max_gap,
                                                 max_memory_mb=args.max_memory,
                                                 spool_dir=out.resolve().parent)
-                    x, y, h = project(*batch.positions)
-                    acc.add(batch.canonical, x, y, h, offsets=offsets)
+                    x, y, h = project(*chunk.positions)
+                    acc.add(chunk.canonical, x, y, h, offsets=offsets)
             except SssCanonicalError as e:  # a corrupt input: mosaic what was read, then say so
                 fault = f"{path}: {e}"
             if acc is not None:

@@ -1,7 +1,7 @@
 """``sss-canonical pairs INPUT... -o DIR [--size 20] [--raw DIR_RAW]``: loop-closure patch pairs.
 
 Every input is one survey line with poses, read with ``replay``'s parameters through its
-pipeline (``replay.stream``). Where two lines see the same seafloor (their footprints from the
+pipeline (``io.canonical``). Where two lines see the same seafloor (their footprints from the
 poses), co-registered canonical patch pairs of ``--size`` m are cut with the keypoint
 correspondences the poses imply (``mosaic.pairs``), in the format ``evaluate`` reads plus
 ``transform1``, ``transform2``, ``line1``, ``line2`` (docs/spec.md section 6.2). ``--raw`` also
@@ -19,10 +19,10 @@ from pathlib import Path
 
 from sss_canonical_ros.commands.options import add_survey_options
 from sss_canonical_ros.commands.progress import progress_bar
+from sss_canonical_ros.io.canonical import StreamCounts, canonical_chunks
 from sss_canonical_ros.io.parameter_file import resolve_parameters
 from sss_canonical_ros.mosaic.grid import MosaicError
-from sss_canonical_ros.mosaic.pairs import line_from_batches, write_pairs
-from sss_canonical_ros.replay.stream import StreamCounts, canonical_batches
+from sss_canonical_ros.mosaic.pairs import line_from_chunks, write_pairs
 
 __all__ = ["add_arguments", "run"]
 
@@ -57,11 +57,11 @@ def run(args: argparse.Namespace) -> int:
     with progress_bar(args, "pairs") as bar:
         for path in args.inputs:
             counts = StreamCounts()
-            batches = canonical_batches(path, given, ping_topic=args.ping_topic,
+            chunks = canonical_chunks(path, given, ping_topic=args.ping_topic,
                                         altitude_topic=args.altitude_topic,
                                         xtf_pair=args.xtf_pair, counts=counts,
                                         progress=bar.advance)
-            lines.append(line_from_batches(path.name, batches, args.raw is not None))
+            lines.append(line_from_chunks(path.name, chunks, args.raw is not None))
         for folder in (args.output, args.raw):
             if folder is not None:
                 folder.mkdir(parents=True, exist_ok=True)

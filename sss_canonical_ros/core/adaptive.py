@@ -28,10 +28,10 @@ How it estimates, per ping (O(n) samples plus O(bins) of bookkeeping, memory fix
   yet take the nearest bin that has data; a side with no data at all borrows the other side's
   profile, and with no data anywhere the factor is 1 (the law ``none``).
 
-A batch is processed ping by ping in order, so a batch gives exactly what the same pings
+A chunk is processed ping by ping in order, so a chunk gives exactly what the same pings
 streamed one at a time give. The state starts empty for every new
 :class:`~sss_canonical_ros.core.transform.CanonicalTransform` (and for every ``canonicalize()``
-call, which treats its batch as one stream).
+call, which treats its chunk as one stream).
 """
 
 from __future__ import annotations

@@ -141,7 +141,7 @@ def beam_axis_coefficients(depressions_deg: np.ndarray, k: float) -> np.ndarray:
     argument ``x = k sin(phi - phi0)`` (:func:`inverse_beam_patterns`).
 
     In plain floats, one axis at a time: for the one or two axes of a ping that is several
-    times cheaper than numpy's calls, and a batch gets the very same bits as its pings.
+    times cheaper than numpy's calls, and a chunk gets the very same bits as its pings.
 
     >>> beam_axis_coefficients(np.array([[90.0, 0.0]]), 2.0).round(12).tolist()
     [[[0.0, -2.0], [2.0, -0.0]]]
@@ -157,7 +157,7 @@ def inverse_beam_patterns(directions: np.ndarray, coefficients: np.ndarray) -> n
     (:func:`beam_axis_coefficients`; S = 1 level, 2 per side) -> ``(N, S, n)``; inf at a null.
 
     The arguments of every axis come from one matrix product (``x = K @ directions``, a
-    product per ping, so a batch and its pings one by one give the same bits).
+    product per ping, so a chunk and its pings one by one give the same bits).
 
     >>> theta = np.radians([10.0, 60.0, 80.0])
     >>> d = np.stack([np.cos(theta), np.sin(theta)])[np.newaxis]

@@ -16,7 +16,7 @@ by the covered length. The bin edges cut every footprint into pieces, each insid
 O(n + m) per side with no Python loop. Each bin's sum holds only its own pieces, added in
 footprint order, so no bin carries the round-off of another bin's values (a sample near a null
 of the beam pattern is amplified by up to 1e15, which a difference of running sums would
-spread over every later bin) and a batch gives the same bits as its pings one at a time. The
+spread over every later bin) and a chunk gives the same bits as its pings one at a time. The
 runs and the footprint holding each edge are both counted from the same ``floor(G / dg)``
 labels, so the pieces tile the footprints exactly, ties included.
 

@@ -1,8 +1,9 @@
 """The canonical transform: ``canonicalize()``, the streaming ``CanonicalTransform``, its stages.
 
-Shapes: a display row is ``(2n,)`` (port far..near, then starboard near..far); a batch is
-``(N, 2n)``. Internally each ping is split into ``(N, 2, n)`` sides running near to far, with
-side 0 port and side 1 starboard, which share one geometry (the ping's altitude).
+Shapes: a display row is ``(2n,)`` (port far..near, then starboard near..far); a chunk of N
+consecutive pings is ``(N, 2n)`` (core/chunks.py). Internally each ping is split into
+``(N, 2, n)`` sides running near to far, with side 0 port and side 1 starboard, which share one
+geometry (the ping's altitude).
 """
 
 from __future__ import annotations
@@ -39,13 +40,14 @@ __all__ = [
 ]
 
 _ACCEPTED_KINDS = "uint8, uint16, float32 or float64 (any real integer or float type)"
-# Pings per chunk of a batch, so that intermediates stay in cache-sized blocks.
-_CHUNK_SAMPLES = 1 << 16
+# Samples per block of a chunk's pings transformed together, so that intermediates stay in
+# cache-sized blocks.
+_BLOCK_SAMPLES = 1 << 16
 
 
 @dataclass(frozen=True)
 class Stages:
-    """The transform's intermediate results for a batch, display order, float32.
+    """The transform's intermediate results for a chunk, display order, float32.
 
     ``beam_corrected`` and ``angle_corrected`` are in slant range ``(N, 2n)``, NaN for water-column
     samples; ``canonical`` is the final ``(N, 2m)`` ground-range output.
@@ -58,7 +60,7 @@ class Stages:
 
 @dataclass(frozen=True)
 class _Geometry:
-    """Per-ping geometry for a batch of altitudes: everything that does not depend on intensity.
+    """Per-ping geometry for a chunk's altitudes: everything that does not depend on intensity.
 
     Per-sample arrays are ``(N, 1, k1 - k0)`` over the worked window of samples, so they
     broadcast over the two sides; with a roll the beam terms (``factor``, ``defined``,
@@ -74,7 +76,7 @@ class _Geometry:
 
 @dataclass(frozen=True)
 class _Footing:
-    """The part of a batch's geometry that depends on the altitudes only (not on the roll).
+    """The part of a chunk's geometry that depends on the altitudes only (not on the roll).
 
     Per-sample arrays are ``(N, k1 - k0)``, ``directions`` ``(N, 2, k1 - k0)``.
     """
@@ -112,7 +114,7 @@ def _as_pings(raw: object) -> tuple[np.ndarray, bool]:
         raise ValueError(f"raw pings must be {_ACCEPTED_KINDS}, got dtype {arr.dtype}")
     if arr.ndim not in (1, 2):
         raise ValueError(
-            f"raw must be one display row (2n,) or a batch (N, 2n), got shape {arr.shape}"
+            f"raw must be one display row (2n,) or a chunk (N, 2n), got shape {arr.shape}"
         )
     single = arr.ndim == 1
     rows = arr[np.newaxis] if single else arr
@@ -172,7 +174,7 @@ def _is_bad_type(altitude: object) -> bool:
 
 
 class CanonicalTransform:
-    """Streaming canonical transform: call it once per ping (or per batch).
+    """Streaming canonical transform: call it once per ping (or per chunk).
 
     The ground grid is fixed on the first call (``max_ground_range`` 0 takes ``r0 + n*dr`` of
     that ping) and stays fixed. The slant layout per sample count and the geometry of the last
@@ -254,7 +256,7 @@ class CanonicalTransform:
         return out[0] if single else out
 
     def stages(self, raw: object, altitude: object, roll: object = None) -> Stages:
-        """All stages for a ping or batch (always batch-shaped, ``(N, ...)``)."""
+        """All stages for a ping or chunk (always chunk-shaped, ``(N, ...)``)."""
         rows, _ = _as_pings(raw)
         alts = _as_altitudes(altitude, rows.shape[0])
         rolls = _as_rolls(roll, rows.shape[0])
@@ -310,10 +312,10 @@ class CanonicalTransform:
         out = np.empty((n_pings, grid.width), dtype=np.float32)
         beam = np.full((n_pings, width), np.nan, dtype=np.float32) if stages else None
         angle = np.full((n_pings, width), np.nan, dtype=np.float32) if stages else None
-        chunk = max(1, _CHUNK_SAMPLES // width)
+        block = max(1, _BLOCK_SAMPLES // width)
         integer = rows.dtype.kind in "ui"
-        for lo in range(0, n_pings, chunk):
-            hi = min(lo + chunk, n_pings)
+        for lo in range(0, n_pings, block):
+            hi = min(lo + block, n_pings)
             a = alts[lo:hi]
             k0, k1 = (0, n) if stages else self._window(a, n)
             sides = _window_sides(rows[lo:hi], k0, k1)
@@ -323,7 +325,7 @@ class CanonicalTransform:
             if not integer:
                 finite = np.isfinite(sides)
                 if not finite.all():
-                    # Non-finite samples carry no weight: per-side masks for this chunk.
+                    # Non-finite samples carry no weight: per-side masks for this block.
                     counted = finite if counted is None else finite & counted
             # The factor multiplies the samples, not the piece weights: with a roll it has a
             # row per side, and the weights would then be gathered per side at every bin.
@@ -497,7 +499,7 @@ def _window_sides(rows: np.ndarray, k0: int, k1: int) -> np.ndarray:
 def canonicalize(
     raw: object, altitude: object, config: CanonicalConfig, roll: object = None
 ) -> np.ndarray:
-    """Canonical representation of one display row ``(2n,)`` or a batch ``(N, 2n)``.
+    """Canonical representation of one display row ``(2n,)`` or a chunk ``(N, 2n)``.
 
     ``altitude`` is a scalar or ``(N,)`` (m above the seafloor); ``roll`` (deg, REP 103) None,
     a scalar or ``(N,)`` tilts each side's beam pattern (docs/spec.md section 6.1). Returns

@@ -27,8 +27,8 @@ Pixel coordinates are computed in float32 relative to a nearby reference pixel (
   the inputs): no averaging at all, the sharpest image, visible seams.
 
 **Bounded memory.** The raster is a lattice of ``tile`` x ``tile`` pixel tiles
-(``mosaic.grid``). Each batch of pings is binned with ``numpy.bincount`` into a dense local
-box, split into more batches when the box would exceed :data:`MAX_LOCAL_PIXELS`, then added to
+(``mosaic.grid``). Each chunk of pings is binned with ``numpy.bincount`` into a dense local
+box, split into more chunks when the box would exceed :data:`MAX_LOCAL_PIXELS`, then added to
 the tiles it touches. At most ``max_tiles`` tiles stay in memory (least recently used first
 out); an evicted tile's partial sums are appended to a spool file on disk and merged back when
 the raster is written. Memory is therefore bounded by ``max_tiles``, whatever the area; the
@@ -58,9 +58,9 @@ __all__ = [
     "track_weight",
 ]
 
-#: Largest local box (px) one batch is binned into before it is split.
+#: Largest local box (px) one chunk is binned into before it is split.
 MAX_LOCAL_PIXELS = 1 << 22
-#: Largest local batch of interpolated points.
+#: Largest local chunk of interpolated points.
 MAX_POINTS = 1 << 22
 #: Two pings farther apart than this (m) are not joined.
 DEFAULT_MAX_GAP = 5.0

@@ -1,7 +1,7 @@
 """Co-registered patch pairs where two survey lines see the same seafloor, from their poses.
 
 **Lines.** Each input is one line: its canonical image (pings x bins, display order), its raw
-image, and per ping the pose, altitude and ground grid (``replay.stream``, the replayer's rows).
+image, and per ping the pose, altitude and ground grid (``io.canonical``, the replayer's rows).
 The images are held in memory (one line at a time is what a loop-closure front end compares).
 
 **Where lines overlap.** Each line's footprint is rasterised on a coarse world lattice (cells of
@@ -32,10 +32,10 @@ import numpy as np
 
 from sss_canonical_ros.core.mapping import PingMapping
 from sss_canonical_ros.evaluation.pairs import PatchPair, save_pair
+from sss_canonical_ros.io.canonical import CanonicalChunk
 from sss_canonical_ros.mosaic.grid import MosaicError
-from sss_canonical_ros.replay.stream import CanonicalBatch
 
-__all__ = ["PairLine", "cut_pairs", "find_centres", "line_from_batches", "write_pairs"]
+__all__ = ["PairLine", "cut_pairs", "find_centres", "line_from_chunks", "write_pairs"]
 
 #: Keypoints per pair: a ``KEYPOINT_GRID`` x ``KEYPOINT_GRID`` grid over the patch's middle.
 KEYPOINT_GRID = 5
@@ -111,11 +111,11 @@ class PairLine:
         return e, n
 
 
-def line_from_batches(name: str, batches: Iterable[CanonicalBatch], keep_raw: bool) -> PairLine:
-    """Gather one input's batches into a :class:`PairLine` (MosaicError: no pose)."""
+def line_from_chunks(name: str, chunks: Iterable[CanonicalChunk], keep_raw: bool) -> PairLine:
+    """Gather one input's chunks into a :class:`PairLine` (MosaicError: no pose)."""
     canon, raw, x, y, h, alts = [], [], [], [], [], []
-    first: CanonicalBatch | None = None
-    for b in batches:
+    first: CanonicalChunk | None = None
+    for b in chunks:
         if first is None:
             first = b
         elif b.canonical.shape[1] != first.canonical.shape[1]:

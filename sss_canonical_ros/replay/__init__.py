@@ -1,12 +1,13 @@
 """Replay: a recorded survey through the node's core and altitude association.
 
 INPUT (a rosbag2 folder with sqlite3 or MCAP storage, a bare ``.mcap``, or an ``.xtf``) is read
-as a stream (:mod:`sss_canonical_ros.io.survey`); pings are transformed in batches of
-:data:`BATCH` (same result as one by one, many times faster) and written to OUTPUT, a new
-rosbag2 folder (MCAP, zstd) holding ``/sss/canonical`` with each input ping's header and log
-time, and with ``--waterfall`` the ``/sss/waterfall`` frames the node would have published (in
-bag time). ``--png``/``--png-raw`` draw the whole canonical/raw survey (newest ping in row 0,
-as the node's waterfall), ``--npz`` saves the canonical array for SLAM and learning users.
+as a stream (:mod:`sss_canonical_ros.io.survey`); pings are transformed in chunks of
+:data:`CHUNK` (core/chunks.py: same result as one by one, many times faster) and written to
+OUTPUT, a new rosbag2 folder (MCAP, zstd) holding ``/sss/canonical`` with each input ping's
+header and log time, and with ``--waterfall`` the ``/sss/waterfall`` frames the node would have
+published (in bag time). ``--png``/``--png-raw`` draw the whole canonical/raw survey (newest
+ping in row 0, as the node's waterfall), ``--npz`` saves the canonical array for SLAM and
+learning users.
 
 Memory stays flat whatever the input's size: messages are read one at a time, and the rows
 ``--png``/``--npz`` need are spooled to a temporary file beside that output, then read back
@@ -24,7 +25,7 @@ Python API: :func:`replay` (the command without the command line) and, re-export
     read_survey(path, ping_topic=None, altitude_topic=None, params=None) -> Iterator[SurveyPing]
 """
 
-from sss_canonical_ros.replay.batches import BATCH
+from sss_canonical_ros.core.chunks import CHUNK
 from sss_canonical_ros.replay.run import replay
 from sss_canonical_ros.replay.summary import (
     CANONICAL_TOPIC,
@@ -35,7 +36,7 @@ from sss_canonical_ros.replay.summary import (
 )
 
 __all__ = [
-    "BATCH",
+    "CHUNK",
     "CANONICAL_TOPIC",
     "WATERFALL_TOPIC",
     "ReplayIncomplete",

@@ -10,19 +10,18 @@ import tempfile
 import zipfile
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, BinaryIO
+from typing import BinaryIO, Protocol
 
 import numpy as np
 
+from sss_canonical_ros.core.geometry import GroundGrid
 from sss_canonical_ros.errors import SssCanonicalError, os_error_line
 from sss_canonical_ros.replay.summary import ReplaySummary
-
-if TYPE_CHECKING:
-    from sss_canonical_ros.replay.batches import BatchWriter
 
 __all__ = [
     "Columns",
     "RowSpool",
+    "SpooledRows",
     "check_paths",
     "waterfall_blocks",
     "waterfall_picture",
@@ -45,7 +44,7 @@ class RowSpool:
         if self.failed:
             return
         try:
-            # The array's own buffer: no bytes copy of every batch.
+            # The array's own buffer: no bytes copy of every chunk.
             self._file.write(np.ascontiguousarray(rows, dtype=self.dtype).data.cast("B"))
         except OSError as e:
             self.failed = os_error_line(e)
@@ -107,7 +106,7 @@ def _read_exactly(fd: int, into: memoryview, offset: int) -> None:
 
 
 class Columns:
-    """Per-row values (stamps, altitudes, poses) gathered as one array per batch, joined
+    """Per-row values (stamps, altitudes, poses) gathered as one array per chunk, joined
     when read: ``columns[name]`` is the whole column."""
 
     def __init__(self, dtypes: Mapping[str, type | np.dtype]) -> None:
@@ -124,6 +123,20 @@ class Columns:
             dtype = self._dtypes[name]
             parts[:] = [np.concatenate(parts) if parts else np.zeros(0, dtype)]
         return parts[0]
+
+
+class SpooledRows(Protocol):
+    """What the files of a replay are made of: the rows the bag holds, spooled, with their
+    per-row values and the run's grid and CRS (``replay.writer.ChunkWriter`` gathers them)."""
+
+    canonical: RowSpool | None
+    raw: RowSpool | None
+    meta: Columns
+    crs: str
+
+    @property
+    def grid(self) -> GroundGrid | None:
+        """The run's ground grid, None when no ping fixed it."""
 
 
 def waterfall_blocks(rows: np.ndarray | RowSpool, width: int | None = None,
@@ -199,7 +212,7 @@ def _npy_entry(zf: zipfile.ZipFile, name: str, array: np.ndarray) -> None:
         np.lib.format.write_array(f, np.asanyarray(array), allow_pickle=False)
 
 
-def write_npz(path: Path, pipe: BatchWriter, values: Mapping, overwrite: bool) -> None:
+def write_npz(path: Path, pipe: SpooledRows, values: Mapping, overwrite: bool) -> None:
     """The replay's NPZ, as ``np.savez`` writes it (stored, not compressed), the canonical rows
     copied from their spool file in large chunks: no array of them is ever made."""
     grid = pipe.grid
@@ -243,7 +256,7 @@ def write_npz(path: Path, pipe: BatchWriter, values: Mapping, overwrite: bool) -
     write_whole(path, write, overwrite)
 
 
-def write_files(pipe: BatchWriter, summary: ReplaySummary, values: Mapping, png: Path | None,
+def write_files(pipe: SpooledRows, summary: ReplaySummary, values: Mapping, png: Path | None,
                  png_raw: Path | None, npz: Path | None, png_width: int | None,
                  overwrite: bool, figure: Path | None = None) -> None:
     """The PNG, NPZ and figure outputs, from the spooled rows of the pings written."""
@@ -275,7 +288,7 @@ def write_files(pipe: BatchWriter, summary: ReplaySummary, values: Mapping, png:
         write_figure(figure, pipe, summary, values, overwrite)
 
 
-def write_figure(path: Path, pipe: BatchWriter, summary: ReplaySummary, values: Mapping,
+def write_figure(path: Path, pipe: SpooledRows, summary: ReplaySummary, values: Mapping,
                  overwrite: bool) -> None:
     """Raw (by slant range) and canonical (by ground range) waterfalls side by side."""
     from sss_canonical_ros.render.plots import (

@@ -10,13 +10,14 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from sss_canonical_ros.core.altitude import FUTURE_TOLERANCE
+from sss_canonical_ros.core.enums import PingStatus
 from sss_canonical_ros.core.parameters import validate_parameters
 from sss_canonical_ros.errors import SssCanonicalError
 from sss_canonical_ros.io.survey import Survey
-from sss_canonical_ros.replay.batches import BatchWriter
 from sss_canonical_ros.replay.outputs import check_paths, write_files
 from sss_canonical_ros.replay.signals import StopSignals
 from sss_canonical_ros.replay.summary import ReplayIncomplete, ReplayInterrupted, ReplaySummary
+from sss_canonical_ros.replay.writer import ChunkWriter
 
 if TYPE_CHECKING:
     from sss_canonical_ros.io.bags import BagWriter
@@ -71,7 +72,7 @@ def replay(
 
     ``xtf_pair`` chooses the sidescan channel pair of a dual-frequency XTF file.
 
-    ``jobs`` > 1 transforms the batches in that many worker processes while this one reads and
+    ``jobs`` > 1 transforms the chunks in that many worker processes while this one reads and
     writes (same rows, same order); the adaptive law learns across pings, so it runs in one.
 
     ``progress(pings read, pings in the survey or None)`` is called as the pings are read.
@@ -115,7 +116,7 @@ def replay(
         values["parameter_sources"] = survey.parameter_sources()
         total = survey.ping_count
         with _bag(output, overwrite, summary) as bag:
-            pipe = BatchWriter(survey.pipeline, bag, summary, waterfall, spools, jobs)
+            pipe = ChunkWriter(survey.pipeline, bag, summary, waterfall, spools, jobs)
             summary.pose_source = survey.has_pose_source
             try:
                 pings = iter(survey)
@@ -161,12 +162,12 @@ def replay(
     summary.total_seconds = time.perf_counter() - start
     lost = summary.pings_read - summary.pings_written - sum(summary.skipped.values())
     if lost > 0:
-        summary.notes.append(f"{lost} pings read were not written (stopped before their batch)")
+        summary.notes.append(f"{lost} pings read were not written (stopped before their chunk)")
     if interrupted:
         raise ReplayInterrupted(summary, stop.signum or signal.SIGINT)
-    if not summary.pings_written and summary.skipped.get("oversized_grid"):
+    if not summary.pings_written and summary.skipped.get(PingStatus.OVERSIZED_GRID):
         # Every ping was refused: the parameters cannot fit the pings this input holds.
-        summary.error = summary.refusals["oversized_grid"]
+        summary.error = summary.refusals[PingStatus.OVERSIZED_GRID]
         raise ReplayIncomplete(summary)
     if summary.error:
         raise ReplayIncomplete(summary)

@@ -2,7 +2,7 @@
 
 **Stop signals.** SIGINT (Ctrl-C), SIGTERM (``timeout``, ``kill``, systemd) and SIGHUP (a closed
 terminal) all end a replay the same way: :class:`StopSignals` notes the first one, the replay
-stops reading at the next ping, finishes the batches in flight, and closes every output (a
+stops reading at the next ping, finishes the chunks in flight, and closes every output (a
 valid bag with its ``metadata.yaml``, NPZ rows = bag messages, the PNGs), then raises
 :class:`~sss_canonical_ros.replay.summary.ReplayInterrupted` carrying the signal; the command
 exits ``128 + signal number`` (130, 143, 129). Signals that come while the outputs are being

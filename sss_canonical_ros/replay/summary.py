@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from sss_canonical_ros.core.stats import SKIP_REASONS
+from sss_canonical_ros.core.enums import SKIP_REASONS, PingStatus
 from sss_canonical_ros.errors import SssCanonicalError
 
 __all__ = [
@@ -30,7 +30,8 @@ class ReplaySummary:
     output: str = ""
     pings_read: int = 0
     pings_written: int = 0
-    skipped: dict[str, int] = field(default_factory=lambda: dict.fromkeys(SKIP_REASONS, 0))
+    skipped: dict[PingStatus, int] = field(
+        default_factory=lambda: dict.fromkeys(SKIP_REASONS, 0))
     waterfall_frames: int = 0
     sonar_altitudes: int = 0  # pings whose altitude came from the sonar (altitude_source)
     topic_altitudes: int = 0  # ... from the altitude topic (or the XTF's recorded altitude)
@@ -42,7 +43,7 @@ class ReplaySummary:
     pose_ignored: int = 0  # pose samples not used (another frame, or undecodable)
     files: list[str] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
-    refusals: dict[str, str] = field(default_factory=dict)  # skip reason -> its first detail
+    refusals: dict[PingStatus, str] = field(default_factory=dict)  # reason -> first detail
     seconds: dict[str, float] = field(
         default_factory=lambda: {"decode": 0.0, "transform": 0.0, "write": 0.0}
     )

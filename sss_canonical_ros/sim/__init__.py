@@ -21,17 +21,21 @@ tilts each side's beam) and pitch; the bags carry its pose on /odom, truth/ its 
 ['line_0', 'line_1']
 """
 
-from sss_canonical_ros.sim.options import ALTITUDE_PROFILES, ENCODINGS, SurveyOptions
+from sss_canonical_ros.sim.options import (
+    ALTITUDE_PROFILES,
+    ENCODINGS,
+    SurveyOptions,
+    survey_to_world,
+)
 from sss_canonical_ros.sim.pairs import PAIR_METHODS, canonical_images, survey_pairs
 from sss_canonical_ros.sim.seafloor import Seafloor, make_seafloor
 from sss_canonical_ros.sim.survey import (
-    Survey,
+    SimulatedSurvey,
     SurveyLine,
     canonical_config,
     line_altitudes,
     line_attitude,
     simulate_survey,
-    survey_to_world,
 )
 from sss_canonical_ros.sim.truth import (
     KeypointSet,
@@ -47,7 +51,7 @@ __all__ = [
     "PAIR_METHODS",
     "KeypointSet",
     "Seafloor",
-    "Survey",
+    "SimulatedSurvey",
     "SurveyLine",
     "SurveyOptions",
     "bin_world_positions",

@@ -192,7 +192,7 @@ def crossing_parameters(survey: CrossingSurvey) -> dict[str, object]:
     """The node parameters matching the simulated sonar, with the pose topic."""
     o = survey.options
     return {"slant_resolution": o.slant_resolution, "ground_resolution": o.ground_resolution,
-            "max_ground_range": o.slant_range, "lambertian_law": o.law,
+            "max_ground_range": o.slant_range, "lambertian_law": str(o.law),
             "beam_width_deg": o.beam_width_deg, "depression_deg": o.depression_deg,
             "nadir_angle_deg": o.nadir_angle_deg, "pose_topic": ODOM_TOPIC,
             "pose_type": "odometry"}

@@ -12,7 +12,7 @@ from sss_canonical_ros.core.config import FIXED_LAWS
 from sss_canonical_ros.core.enums import Law
 from sss_canonical_ros.errors import SimulationError
 
-__all__ = ["ALTITUDE_PROFILES", "ENCODINGS", "SurveyOptions"]
+__all__ = ["ALTITUDE_PROFILES", "ENCODINGS", "SurveyOptions", "survey_to_world"]
 
 #: How each line's altitude varies along the track.
 ALTITUDE_PROFILES: tuple[str, ...] = ("constant", "sine", "ramp")
@@ -211,6 +211,17 @@ def _positive(name: str, value: object) -> None:
 def _at_least(name: str, value: object, low: float) -> None:
     if not low <= _number(name, value) < math.inf:
         raise SimulationError(f"{name} must be >= {low:g}, got {value!r}")
+
+
+def survey_to_world(options: SurveyOptions, x: np.ndarray | float,
+                    y: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+    """Survey frame ``(x along the lines, y across, positive to starboard)`` -> world
+    ``(east, north)``, m (see :class:`SurveyOptions`)."""
+    psi = math.radians(options.heading_deg)
+    x, y = np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)
+    east = options.origin_east + x * math.sin(psi) + y * math.cos(psi)
+    north = options.origin_north + x * math.cos(psi) - y * math.sin(psi)
+    return east, north
 
 
 def _int_at_least(name: str, value: object, low: int) -> None:

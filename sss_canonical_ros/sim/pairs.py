@@ -12,7 +12,7 @@ from sss_canonical_ros.core.geometry import make_ground_grid
 from sss_canonical_ros.core.transform import CanonicalTransform
 from sss_canonical_ros.errors import EvaluationError
 from sss_canonical_ros.evaluation.pairs import PatchPair, extract_pair, pair_windows
-from sss_canonical_ros.sim.survey import Survey, canonical_config
+from sss_canonical_ros.sim.survey import SimulatedSurvey, canonical_config
 from sss_canonical_ros.sim.truth import KeypointSet, canonical_columns, raw_columns, side_of
 
 __all__ = ["PAIR_METHODS", "canonical_images", "survey_keypoints", "survey_pairs"]
@@ -21,14 +21,14 @@ __all__ = ["PAIR_METHODS", "canonical_images", "survey_keypoints", "survey_pairs
 PAIR_METHODS: tuple[str, ...] = ("raw", *FIXED_LAWS)
 
 
-def canonical_images(survey: Survey, law: str) -> list[np.ndarray]:
+def canonical_images(survey: SimulatedSurvey, law: str) -> list[np.ndarray]:
     """``(N, 2m)`` canonical image of every line with ``law`` (the core's transform)."""
     config = canonical_config(survey.options, law)
     return [CanonicalTransform(config)(line.raw, line.altitudes) for line in survey.lines]
 
 
 def survey_keypoints(
-    survey: Survey, kset: KeypointSet, line: int, canonical: bool
+    survey: SimulatedSurvey, kset: KeypointSet, line: int, canonical: bool
 ) -> tuple[np.ndarray, tuple[int, int]]:
     """``(K, 2)`` (row, column) of ``kset`` in a line's raw or canonical image, and its side."""
     opts = survey.options
@@ -47,7 +47,7 @@ def survey_keypoints(
     return np.column_stack([kset.pings.astype(np.float64), cols]), sides
 
 
-def _raw_outside_nadir(survey: Survey, line: int, origin: tuple[int, int],
+def _raw_outside_nadir(survey: SimulatedSurvey, line: int, origin: tuple[int, int],
                        shape: tuple[int, int], sides: tuple[int, int]) -> bool:
     """Whether every raw sample of a window sees the seafloor beyond the nadir angle."""
     opts = survey.options
@@ -61,7 +61,7 @@ def _raw_outside_nadir(survey: Survey, line: int, origin: tuple[int, int],
 
 
 def survey_pairs(
-    survey: Survey, progress: Callable[[int], None] | None = None
+    survey: SimulatedSurvey, progress: Callable[[int], None] | None = None
 ) -> dict[str, dict[str, PatchPair]]:
     """``{method: {set name: pair}}`` for raw and every fixed law.
 
@@ -88,7 +88,7 @@ def survey_pairs(
     return out
 
 
-def _set_pairs(survey: Survey, kset: KeypointSet, images: dict[str, list[np.ndarray]],
+def _set_pairs(survey: SimulatedSurvey, kset: KeypointSet, images: dict[str, list[np.ndarray]],
                margin: int) -> dict[str, PatchPair] | None:
     """The pairs of one keypoint set in every method, or None if a window is not whole."""
     pairs: dict[str, PatchPair] = {}

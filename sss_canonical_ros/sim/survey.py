@@ -15,13 +15,12 @@ from sss_canonical_ros.sim.seafloor import Seafloor, make_seafloor
 from sss_canonical_ros.sim.truth import KeypointSet, choose_keypoint_sets
 
 __all__ = [
-    "Survey",
+    "SimulatedSurvey",
     "SurveyLine",
     "canonical_config",
     "line_altitudes",
     "line_attitude",
     "simulate_survey",
-    "survey_to_world",
 ]
 
 #: Seconds between the last ping of a line and the first of the next (the turn).
@@ -55,8 +54,9 @@ class SurveyLine:
 
 
 @dataclass(frozen=True)
-class Survey:
-    """A simulated survey: its options, seafloor, lines and ground-truth keypoint sets."""
+class SimulatedSurvey:
+    """A simulated survey: its options, seafloor, lines and ground-truth keypoint sets (not to
+    be confused with :class:`sss_canonical_ros.io.survey.Survey`, a recorded one being read)."""
 
     options: SurveyOptions
     seafloor: Seafloor
@@ -90,24 +90,13 @@ def line_attitude(options: SurveyOptions, line: int) -> tuple[np.ndarray, np.nda
     return roll, pitch
 
 
-def survey_to_world(options: SurveyOptions, x: np.ndarray | float,
-                    y: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
-    """Survey frame ``(x along the lines, y across, positive to starboard)`` -> world
-    ``(east, north)``, m (see :class:`SurveyOptions`)."""
-    psi = math.radians(options.heading_deg)
-    x, y = np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)
-    east = options.origin_east + x * math.sin(psi) + y * math.cos(psi)
-    north = options.origin_north + x * math.cos(psi) - y * math.sin(psi)
-    return east, north
-
-
 def canonical_config(options: SurveyOptions, law: str | None = None) -> CanonicalConfig:
     """The transform configuration matching the simulated sonar (``law`` defaults to its own)."""
     return CanonicalConfig(
         slant_resolution=options.slant_resolution,
         ground_resolution=options.ground_resolution,
         max_ground_range=options.slant_range,
-        lambertian_law=options.law if law is None else law,
+        lambertian_law=str(options.law if law is None else law),
         beam_width_deg=options.beam_width_deg,
         depression_deg=options.depression_deg,
         nadir_angle_deg=options.nadir_angle_deg,
@@ -116,7 +105,7 @@ def canonical_config(options: SurveyOptions, law: str | None = None) -> Canonica
 
 def simulate_survey(
     options: SurveyOptions, progress: Callable[[int], None] | None = None
-) -> Survey:
+) -> SimulatedSurvey:
     """Simulate every line of the survey ``options`` describes (deterministic for its seed).
 
     ``progress(pings)`` is called after each line with that line's ping count.
@@ -150,4 +139,5 @@ def simulate_survey(
     sets = choose_keypoint_sets(
         options, [line.altitudes for line in lines], np.random.default_rng(seeds[1])
     )
-    return Survey(options, seafloor, tuple(lines), tuple(sets), intensity_gain(options))
+    return SimulatedSurvey(options, seafloor, tuple(lines), tuple(sets),
+                           intensity_gain(options))

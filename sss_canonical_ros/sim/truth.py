@@ -14,7 +14,7 @@ Columns are fractional, with pixel centres at integers; rows are the ping index.
 World positions (:func:`bin_world_positions`): the seafloor under canonical bin ``v`` of ping
 ``p`` of a line is the point ``x = p * ping_spacing`` along the lines, ``y = y_L +/- (v + 0.5)
 dg`` across (starboard +), taken into the world by the survey's heading and origin
-(``sim.survey.survey_to_world``), independently of the pose and of the core's mapping.
+(``sim.options.survey_to_world``), independently of the pose and of the core's mapping.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sss_canonical_ros.sim.options import SurveyOptions
+from sss_canonical_ros.sim.options import SurveyOptions, survey_to_world
 
 __all__ = [
     "KeypointSet",
@@ -89,8 +89,6 @@ def bin_world_positions(
 ) -> tuple[np.ndarray, np.ndarray]:
     """World ``(east, north)`` of every canonical bin centre of a line, ``(P, 2 n_bins)`` each
     in display order (port far first), for ``pings`` (default: all), m."""
-    from sss_canonical_ros.sim.survey import survey_to_world
-
     p = np.arange(options.pings) if pings is None else np.asarray(pings)
     v = np.arange(n_bins, dtype=np.float64)
     g = (v + 0.5) * ground_resolution

@@ -44,8 +44,9 @@ from sss_canonical_ros.errors import SimulationError
 from sss_canonical_ros.evaluation.pairs import save_pair
 from sss_canonical_ros.io.pings import ping_image_fields
 from sss_canonical_ros.render.mono8 import to_mono8, write_png
+from sss_canonical_ros.sim.options import survey_to_world
 from sss_canonical_ros.sim.pairs import survey_keypoints, survey_pairs
-from sss_canonical_ros.sim.survey import Survey, SurveyLine, canonical_config, survey_to_world
+from sss_canonical_ros.sim.survey import SimulatedSurvey, SurveyLine, canonical_config
 from sss_canonical_ros.sim.truth import bin_world_positions
 
 __all__ = [
@@ -67,7 +68,7 @@ FRAME_ID = "sss"
 POSE_EVERY = 2
 
 
-def survey_parameters(survey: Survey) -> dict[str, ParameterValue]:
+def survey_parameters(survey: SimulatedSurvey) -> dict[str, ParameterValue]:
     """The node's parameters for this survey's sonar, validated like the node would."""
     cfg = canonical_config(survey.options)
     values: dict[str, object] = {
@@ -91,7 +92,7 @@ def _write_text(path: Path, text: str, overwrite: bool) -> None:
     path.write_text(text)
 
 
-def line_track(survey: Survey, line: SurveyLine) -> tuple[np.ndarray, np.ndarray, float]:
+def line_track(survey: SimulatedSurvey, line: SurveyLine) -> tuple[np.ndarray, np.ndarray, float]:
     """World ``(east, north)`` of each ping of ``line`` and the lines' heading (deg)."""
     opts = survey.options
     x = opts.ping_spacing * np.arange(opts.pings, dtype=np.float64)
@@ -99,7 +100,7 @@ def line_track(survey: Survey, line: SurveyLine) -> tuple[np.ndarray, np.ndarray
     return east, north, float(opts.heading_deg) % 360.0
 
 
-def _write_truth(path: Path, survey: Survey, line: SurveyLine, bin_truth: bool,
+def _write_truth(path: Path, survey: SimulatedSurvey, line: SurveyLine, bin_truth: bool,
                  overwrite: bool) -> None:
     east, north, heading = line_track(survey, line)
     n = len(line.stamps_ns)
@@ -147,7 +148,7 @@ def _write_bag(path: Path, line: SurveyLine, encoding: str, overwrite: bool,
             progress(len(line.raw) % 100)
 
 
-def _write_correspondences(path: Path, survey: Survey, overwrite: bool) -> None:
+def _write_correspondences(path: Path, survey: SimulatedSurvey, overwrite: bool) -> None:
     if path.exists() and not overwrite:
         raise SimulationError(f"{path} exists; refusing to overwrite it")
     with path.open("w", newline="") as f:
@@ -165,7 +166,7 @@ def _write_correspondences(path: Path, survey: Survey, overwrite: bool) -> None:
                             f"{can1[k, 1]:.4f}", f"{can2[k, 1]:.4f}"])
 
 
-def _survey_metadata(survey: Survey) -> dict:
+def _survey_metadata(survey: SimulatedSurvey) -> dict:
     opts = dataclasses.asdict(survey.options)
     opts["law"] = str(opts["law"])  # YAML's safe dumper knows no enum
     if opts["altitudes"] is not None:
@@ -196,7 +197,7 @@ def _survey_metadata(survey: Survey) -> dict:
 
 
 def write_survey(
-    survey: Survey,
+    survey: SimulatedSurvey,
     out_dir: str | Path,
     overwrite: bool = False,
     pairs: bool = True,

@@ -1,20 +1,23 @@
-"""Batches of ok pings through the core (here or in worker processes), in order, to the bag
+"""Chunks of ok pings through the core (here or in worker processes), in order, to the bag
 and the spools."""
 
 from __future__ import annotations
 
 import time
 from collections import deque
+from concurrent.futures import Future
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from sss_canonical_ros.core import CanonicalTransform
+from sss_canonical_ros.core.chunks import Chunker, PingChunk
 from sss_canonical_ros.core.config import CanonicalConfig
+from sss_canonical_ros.core.enums import PingStatus
 from sss_canonical_ros.core.geometry import GroundGrid
 from sss_canonical_ros.core.pipeline import PingPipeline
 from sss_canonical_ros.core.pose import angles_to_quaternion
+from sss_canonical_ros.core.transform import CanonicalTransform
 from sss_canonical_ros.errors import GridError
 from sss_canonical_ros.io.pings import canonical_image_fields, mono8_image_fields
 from sss_canonical_ros.io.survey import SurveyPing
@@ -31,17 +34,14 @@ if TYPE_CHECKING:  # imported where used: rosbags and the waterfall load only wh
     from sss_canonical_ros.io.bags import BagWriter
     from sss_canonical_ros.render.waterfall import Waterfall
 
-__all__ = ["BATCH", "BatchWriter"]
-
-#: Pings transformed per call of the core.
-BATCH = 256
+__all__ = ["ChunkWriter"]
 
 _WORKER_TRANSFORMS: dict[tuple, CanonicalTransform] = {}
 
 
 def _transform_in_worker(config: CanonicalConfig, grid: GroundGrid, rows: np.ndarray,
                          alts: np.ndarray, rolls: np.ndarray | None = None) -> np.ndarray:
-    """A batch through the core in a worker process (one transform kept per config and grid)."""
+    """A chunk through the core in a worker process (one transform kept per config and grid)."""
     key = (config, grid)
     transform = _WORKER_TRANSFORMS.get(key)
     if transform is None:
@@ -49,8 +49,9 @@ def _transform_in_worker(config: CanonicalConfig, grid: GroundGrid, rows: np.nda
     return transform(rows, alts, rolls)
 
 
-class BatchWriter:
-    """Batches ok pings, transforms each batch, writes the rows and feeds the other outputs."""
+class ChunkWriter:
+    """Gathers ok pings into chunks (core.chunks), transforms each, writes the rows and feeds
+    the other outputs."""
 
     def __init__(self, pipeline: PingPipeline, bag: BagWriter,
                  summary: ReplaySummary, waterfall: bool, spool_dir: dict[str, Path],
@@ -70,9 +71,11 @@ class BatchWriter:
             self._pool = ProcessPoolExecutor(max_workers=jobs, initializer=worker_init,
                                              initargs=(os.getpid(),),
                                              mp_context=multiprocessing.get_context("spawn"))
-        self._inflight: deque = deque()
-        self._batch: list[SurveyPing] = []
-        self._key: tuple | None = None
+        self._inflight: deque[tuple[PingChunk[SurveyPing], Future[np.ndarray]]] = deque()
+        self._chunker: Chunker[SurveyPing] = Chunker(pipeline, self._refused)
+        #: A chunk taken but not yet transformed (a KeyboardInterrupt in the core leaves it to
+        #: finish()).
+        self._untransformed: PingChunk[SurveyPing] | None = None
         self._want_waterfall = waterfall
         self._waterfall: Waterfall | None = None
         self._next_frame_ns = -(2**63)
@@ -80,7 +83,7 @@ class BatchWriter:
         self._spool_dir = spool_dir
         self.canonical: RowSpool | None = None
         self.raw: RowSpool | None = None
-        #: Per-row values of the NPZ, an array per batch (no Python list per ping).
+        #: Per-row values of the NPZ, an array per chunk (no Python list per ping).
         self.meta = Columns({"stamps_ns": np.int64, "log_times_ns": np.int64,
                              "altitudes": np.float64, "slant_resolution": np.float64,
                              "position": np.float64, "heading_deg": np.float64,
@@ -90,71 +93,60 @@ class BatchWriter:
 
     @property
     def grid(self) -> GroundGrid | None:
-        """The ground grid of the run, once the first batch has fixed it."""
+        """The ground grid of the run, once the first chunk has fixed it."""
         return self.pipeline.grid
 
     def add(self, ping: SurveyPing) -> None:
-        key = (ping.row.shape[0], ping.row.dtype, ping.slant_resolution)
-        if key != self._key and self._batch:
-            self.flush()
-        self._key = key
-        self._batch.append(ping)
-        if len(self._batch) >= BATCH:
-            self.flush()
+        """One ok ping (in stream order); the chunks it completes are transformed."""
+        for chunk in self._chunker.add(ping):
+            self._transform(chunk)
 
     def flush(self) -> None:
-        """Transform the pending batch (here, or in a worker process with ``jobs`` > 1)."""
-        batch = self._batch
-        if not batch:
-            return
+        """Transform the pending pings as a chunk."""
+        for chunk in self._chunker.flush():
+            self._transform(chunk)
+
+    def _refused(self, pings: int, error: GridError) -> None:
+        # The first pings fix the grid; pings that would make it too large are refused and
+        # counted, and the grid stays free for the next sane ones.
+        self.summary.skipped[PingStatus.OVERSIZED_GRID] += pings
+        self.summary.refusals.setdefault(PingStatus.OVERSIZED_GRID, str(error))
+
+    def _transform(self, chunk: PingChunk[SurveyPing]) -> None:
+        """Transform a chunk (here, or in a worker process with ``jobs`` > 1) and write it."""
         t0 = time.perf_counter()
-        dr = batch[0].slant_resolution  # the pipeline's decision for these pings
-        assert dr is not None  # set for every ok ping
-        try:
-            # The first pings fix the grid; pings that would make it too large are refused
-            # and counted, and the grid stays free for the next sane ones.
-            self.pipeline.transforms.grid_for(batch[0].row.shape[0] // 2, dr)
-        except GridError as e:
-            self._batch = []
-            self.summary.skipped["oversized_grid"] += len(batch)
-            self.summary.refusals.setdefault("oversized_grid", str(e))
-            return
-        rows = np.stack([p.row for p in batch])
-        alts = np.fromiter((p.altitude for p in batch), dtype=np.float64, count=len(batch))
-        roll = np.fromiter((p.roll_deg for p in batch), dtype=np.float64, count=len(batch))
-        rolls = roll if roll.any() else None  # every ping level: the level transform
+        self._untransformed = chunk
         if self._pool is None:
-            canonical = self.pipeline.canonicalize(rows, alts, dr, rolls)
-            self._batch = []  # only now: a Ctrl-C during the transform leaves it to finish()
+            canonical = self._chunker.canonicalize(chunk)
+            self._untransformed = None
             self.summary.seconds["transform"] += time.perf_counter() - t0
-            self._write(batch, rows, canonical, dr)
+            self._write(chunk, canonical)
             return
-        # Fix the grid here so that every worker uses the same one.
-        grid = self.pipeline.transforms.grid_for(rows.shape[1] // 2, dr)
-        config = self.pipeline.config_for(dr)
-        future = self._pool.submit(_transform_in_worker, config, grid, rows, alts, rolls)
-        self._inflight.append((batch, rows, future, dr))
-        self._batch = []
+        # Every worker uses the chunk's grid, the run's one.
+        config = self.pipeline.config_for(chunk.slant_resolution)
+        future = self._pool.submit(_transform_in_worker, config, chunk.grid, chunk.rows,
+                                   chunk.altitudes, chunk.rolls)
+        self._inflight.append((chunk, future))
+        self._untransformed = None
         self.summary.seconds["transform"] += time.perf_counter() - t0
         while len(self._inflight) > self._jobs:
             self._collect()
 
     def _collect(self) -> None:
-        """Wait for the oldest batch in the workers and write it (batches stay in order)."""
-        batch, rows, future, dr = self._inflight[0]
+        """Wait for the oldest chunk in the workers and write it (chunks stay in order)."""
+        chunk, future = self._inflight[0]
         t0 = time.perf_counter()
         canonical = future.result()
         self._inflight.popleft()
         self.summary.seconds["transform"] += time.perf_counter() - t0
-        self._write(batch, rows, canonical, dr)
+        self._write(chunk, canonical)
 
-    def _write(self, batch: list[SurveyPing], rows: np.ndarray, canonical: np.ndarray,
-               dr: float) -> None:
+    def _write(self, chunk: PingChunk[SurveyPing], canonical: np.ndarray) -> None:
         t0 = time.perf_counter()
         bag = self.bag
         written = 0
         try:
-            for p, row in zip(batch, canonical, strict=True):
+            for p, row in zip(chunk.pings, canonical, strict=True):
                 bag.write_image(CANONICAL_TOPIC, p.log_time_ns, p.stamp_ns, p.frame_id,
                                 canonical_image_fields(row))
                 written += 1
@@ -169,7 +161,8 @@ class BatchWriter:
             # Only the rows the bag holds go to the NPZ and PNGs: the outputs agree even when
             # writing stops part-way (a full disk).
             if written:
-                self._spool(batch[:written], rows[:written], canonical[:written], dr)
+                self._spool(chunk.pings[:written], chunk.rows[:written], canonical[:written],
+                            chunk.slant_resolution)
         self.summary.seconds["write"] += time.perf_counter() - t0
 
     def _write_pose(self, p: SurveyPing) -> None:
@@ -180,19 +173,19 @@ class BatchWriter:
                                     p.pose.x, p.pose.y, q)
         self.summary.poses_written += 1
 
-    def _spool(self, batch: list[SurveyPing], rows: np.ndarray, canonical: np.ndarray,
+    def _spool(self, pings: list[SurveyPing], rows: np.ndarray, canonical: np.ndarray,
                dr: float) -> None:
         if "canonical" in self._spool_dir:
             if self.canonical is None:
                 self.canonical = RowSpool(self._spool_dir["canonical"], canonical.shape[1],
                                           np.dtype(np.float32))
             self.canonical.append(canonical)
-            n = len(batch)
-            poses = [p.pose for p in batch]
+            n = len(pings)
+            poses = [p.pose for p in pings]
             self.meta.append(
-                stamps_ns=np.fromiter((p.stamp_ns for p in batch), np.int64, n),
-                log_times_ns=np.fromiter((p.log_time_ns for p in batch), np.int64, n),
-                altitudes=np.fromiter((p.altitude for p in batch), np.float64, n),
+                stamps_ns=np.fromiter((p.stamp_ns for p in pings), np.int64, n),
+                log_times_ns=np.fromiter((p.log_time_ns for p in pings), np.int64, n),
+                altitudes=np.fromiter((p.altitude for p in pings), np.float64, n),
                 slant_resolution=np.full(n, dr),
                 position=np.array([(q.x, q.y) for q in poses], np.float64).reshape(n, 2),
                 heading_deg=np.fromiter((q.heading_deg for q in poses), np.float64, n),
@@ -232,7 +225,9 @@ class BatchWriter:
         self.summary.waterfall_frames += 1
 
     def finish(self) -> None:
-        """Flush the last batch and the last waterfall frame, if it changed."""
+        """Transform the last chunk, then write the last waterfall frame, if it changed."""
+        if self._untransformed is not None:
+            self._transform(self._untransformed)
         self.flush()
         while self._inflight:
             self._collect()

@@ -1,11 +1,11 @@
-"""A survey as batches of canonical rows with their pings (poses, stamps), for the commands that
-use the rows themselves (``mosaic``, ``pairs``) rather than a bag.
+"""A survey as chunks of canonical rows with their pings (poses, stamps), for the readers that
+use the rows themselves (``mosaic``, ``pairs``, ``batch --mosaic``) rather than a bag.
 
 The pings come from :class:`~sss_canonical_ros.io.survey.Survey` (altitude and pose association)
 and are transformed by the survey's own :class:`~sss_canonical_ros.core.pipeline.PingPipeline`
-in batches, exactly as the replayer's batches (``replay.batches``): same batching (one slant
-resolution and ping width per batch), same roll handling, same refusal of pings that would make
-the ground grid too large. So a mosaic shows the rows ``replay`` writes.
+in the chunks of :mod:`sss_canonical_ros.core.chunks`, the replayer's (``replay.writer``): the
+same chunks (one slant resolution and ping width each), the same roll handling, the same refusal
+of pings that would make the ground grid too large. So a mosaic shows the rows ``replay`` writes.
 """
 
 from __future__ import annotations
@@ -17,17 +17,18 @@ from pathlib import Path
 
 import numpy as np
 
+from sss_canonical_ros.core.chunks import CHUNK, Chunker, PingChunk
 from sss_canonical_ros.core.config import CanonicalConfig
+from sss_canonical_ros.core.enums import PingStatus
 from sss_canonical_ros.core.geometry import GroundGrid
 from sss_canonical_ros.errors import GridError, SssCanonicalError
 from sss_canonical_ros.io.survey import Survey, SurveyPing
-from sss_canonical_ros.replay.batches import BATCH
 
-__all__ = ["CanonicalBatch", "StreamCounts", "canonical_batches"]
+__all__ = ["CanonicalChunk", "StreamCounts", "canonical_chunks"]
 
 
 @dataclass(frozen=True)
-class CanonicalBatch:
+class CanonicalChunk:
     """Consecutive ok pings of one input, their raw and canonical rows, and the ground grid."""
 
     pings: list[SurveyPing]
@@ -56,50 +57,12 @@ class StreamCounts:
     pings_read: int = 0
     pings_transformed: int = 0
     pings_with_pose: int = 0
-    skipped: dict[str, int] = field(default_factory=dict)
+    skipped: dict[PingStatus, int] = field(default_factory=dict)
     crs: str = ""
     describe: str = ""
 
 
-class _Batcher:
-    """Ok pings gathered into batches as the replayer gathers them, then transformed."""
-
-    def __init__(self, survey: Survey, counts: StreamCounts, size: int) -> None:
-        self.survey, self.counts, self.size = survey, counts, size
-        self.pending: list[SurveyPing] = []
-        self.key: tuple | None = None
-
-    def add(self, ping: SurveyPing) -> Iterator[CanonicalBatch]:
-        k = (ping.row.shape[0], ping.row.dtype, ping.slant_resolution)
-        if k != self.key and self.pending:
-            yield from self.flush()
-        self.key = k
-        self.pending.append(ping)
-        if len(self.pending) >= self.size:
-            yield from self.flush()
-
-    def flush(self) -> Iterator[CanonicalBatch]:
-        todo, self.pending = self.pending, []
-        if not todo:
-            return
-        pipeline = self.survey.pipeline
-        dr = todo[0].slant_resolution
-        assert dr is not None  # set for every ok ping
-        try:
-            grid = pipeline.transforms.grid_for(todo[0].row.shape[0] // 2, dr)
-        except GridError:  # as the replayer: refused and counted, the grid stays free
-            self.counts.skipped["oversized_grid"] = (
-                self.counts.skipped.get("oversized_grid", 0) + len(todo))
-            return
-        rows = np.stack([p.row for p in todo])
-        alts = np.fromiter((p.altitude for p in todo), dtype=np.float64, count=len(todo))
-        roll = np.fromiter((p.roll_deg for p in todo), dtype=np.float64, count=len(todo))
-        canonical = pipeline.canonicalize(rows, alts, dr, roll if roll.any() else None)
-        self.counts.pings_transformed += len(todo)
-        yield CanonicalBatch(todo, rows, canonical, grid, float(dr), pipeline.config_for(dr))
-
-
-def canonical_batches(
+def canonical_chunks(
     path: str | Path,
     params: Mapping[str, object] | None = None,
     *,
@@ -108,17 +71,31 @@ def canonical_batches(
     xtf_pair: int = 0,
     counts: StreamCounts | None = None,
     progress: Callable[[int], None] | None = None,
-    batch: int = BATCH,
-) -> Iterator[CanonicalBatch]:
-    """The canonical batches of one input, in order (module docstring).
+    chunk: int = CHUNK,
+) -> Iterator[CanonicalChunk]:
+    """The canonical chunks of one input, in order (module docstring); ``chunk`` pings at most
+    in each.
 
     ``counts`` (when given) is filled as the input is read; ``progress(1)`` after each ping
-    read. Bad input raises SssCanonicalError after the batches read before the fault.
+    read. Bad input raises SssCanonicalError after the chunks read before the fault.
     """
     counts = counts if counts is not None else StreamCounts()
     with Survey(path, ping_topic, altitude_topic, params, xtf_pair=xtf_pair) as survey:
         counts.describe = survey.describe()
-        batcher = _Batcher(survey, counts, batch)
+
+        def refused(pings: int, error: GridError) -> None:  # the replayer's: counted
+            reason = PingStatus.OVERSIZED_GRID
+            counts.skipped[reason] = counts.skipped.get(reason, 0) + pings
+
+        chunker: Chunker[SurveyPing] = Chunker(survey.pipeline, refused, chunk)
+
+        def canonical(chunks: Iterator[PingChunk[SurveyPing]]) -> Iterator[CanonicalChunk]:
+            for c in chunks:
+                rows = chunker.canonicalize(c)
+                counts.pings_transformed += len(c.pings)
+                yield CanonicalChunk(c.pings, c.rows, rows, c.grid, c.slant_resolution,
+                                     survey.pipeline.config_for(c.slant_resolution))
+
         try:
             for ping in survey:
                 counts.pings_read += 1
@@ -130,9 +107,9 @@ def canonical_batches(
                 counts.pings_with_pose += ping.has_pose
                 if ping.has_pose and not counts.crs:
                     counts.crs = survey.crs
-                yield from batcher.add(ping)
+                yield from canonical(chunker.add(ping))
         except SssCanonicalError:
-            yield from batcher.flush()  # what was read before the fault, then the fault
+            yield from canonical(chunker.flush())  # what was read before the fault, then it
             raise
-        yield from batcher.flush()
+        yield from canonical(chunker.flush())
         counts.crs = survey.crs or counts.crs
