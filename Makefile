@@ -54,9 +54,11 @@ $(STAMP): requirements-dev.txt setup.py
 	rm -f $(VENV)/.installed*
 	touch $(STAMP)
 
+# ruff; mypy (strict for core/ and io/, mypy.ini); the layer and cycle contracts (.importlinter).
 lint: venv
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/mypy
+	$(VENV)/bin/lint-imports --no-cache --no-logo
 
 # The suite in TEST_JOBS processes (pytest-xdist), each in a DDS domain of its own (test/conftest.py).
 TEST_JOBS ?= 2

@@ -30,6 +30,7 @@ import numpy as np
 
 from sss_canonical_ros.errors import SssCanonicalError
 from sss_canonical_ros.io.pings import ping_image_fields
+from sss_canonical_ros.render.mono8 import write_png
 
 __all__ = ["NodeProcess", "Player", "latency_summary", "ros_arg", "run_live_demo"]
 
@@ -221,8 +222,6 @@ def run_live_demo(rows: np.ndarray, altitudes: np.ndarray, rate_hz: float,
     ``pings_sent``, ``canonical_received``, ``waterfalls_received``, ``canonical_width``,
     ``latency_p50_ms``/``latency_p99_ms``/``latency_max_ms``, ``exit_code`` and ``png``.
     """
-    from sss_canonical_ros.render.mono8 import write_png
-
     rows, altitudes = np.asarray(rows), np.asarray(altitudes, dtype=np.float64)
     if rows.ndim != 2 or altitudes.shape != (rows.shape[0],):
         raise SssCanonicalError(

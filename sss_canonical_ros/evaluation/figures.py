@@ -21,6 +21,7 @@ from sss_canonical_ros.core.config import CanonicalConfig
 from sss_canonical_ros.core.transform import CanonicalTransform
 from sss_canonical_ros.evaluation.descriptors import match_keypoints, opencv_available
 from sss_canonical_ros.evaluation.pairs import PatchPair
+from sss_canonical_ros.render import plots
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -32,9 +33,7 @@ STAGE_TITLES = ("raw", "beam corrected", "angle corrected", "slant range correct
 
 def block_mean(image: np.ndarray, max_height: int, max_width: int) -> np.ndarray:
     """``(H, W)`` -> at most ``(max_height, max_width)`` by integer block means (NaN ignored)."""
-    from sss_canonical_ros.render.plots import shrink
-
-    return shrink(image, max_height, max_width).astype(np.float64)
+    return plots.shrink(image, max_height, max_width).astype(np.float64)
 
 
 def stage_panels(
@@ -54,17 +53,15 @@ def stage_figure(
     title: str | None = None,
 ) -> Figure:
     """Fig. 5 of ``raw`` ``(N, 2n)`` pings with their ``altitudes``, as a figure (module doc)."""
-    from sss_canonical_ros.render.plots import canonical_panel, raw_panel, waterfall_figure
-
     images = stage_panels(raw, altitudes, config)
     titles = list(STAGE_TITLES)
     titles[2] = f"{titles[2]} ({config.lambertian_law})"
     dr, r0 = config.slant_resolution, config.first_sample_range
-    panels = [raw_panel(t, img, dr, r0, label) for t, img, label in zip(
+    panels = [plots.raw_panel(t, img, dr, r0, label) for t, img, label in zip(
         titles[:3], images[:3], ("raw intensity", "beam corrected", "angle corrected"),
         strict=True)]
-    panels.append(canonical_panel(titles[3], images[3], config.ground_resolution))
-    return waterfall_figure(panels, title=title, first_ping=first_ping,
+    panels.append(plots.canonical_panel(titles[3], images[3], config.ground_resolution))
+    return plots.waterfall_figure(panels, title=title, first_ping=first_ping,
                             panel_size=(4.2, 5.2))
 
 
@@ -72,9 +69,6 @@ def pair_figure(
     pairs: Sequence[tuple[str, PatchPair]], scale: int = 1, matches: bool | None = None
 ) -> Figure:
     """One row per ``(method, pair)``: both patches, keypoints and SIFT matches (a figure)."""
-    from sss_canonical_ros.render.plots import PairPanel
-    from sss_canonical_ros.render.plots import pair_figure as draw
-
     draw_matches = opencv_available() if matches is None else matches
     panels = []
     for title, pair in pairs:
@@ -85,6 +79,6 @@ def pair_figure(
                                      pair.keypoints2, "sift")
             found = [(a, b, a == b) for a, b in result.pairs]
             text += f", SIFT {result.correct}/{result.total} correct"
-        panels.append(PairPanel(text, pair.image1, pair.image2, pair.keypoints1,
-                                pair.keypoints2, found))
-    return draw(panels, tile_in=2.4 + 0.8 * max(1, scale))
+        panels.append(plots.PairPanel(text, pair.image1, pair.image2, pair.keypoints1,
+                                      pair.keypoints2, found))
+    return plots.pair_figure(panels, tile_in=2.4 + 0.8 * max(1, scale))

@@ -64,7 +64,7 @@ from typing import Any
 
 import numpy as np
 
-from sss_canonical_ros.errors import BagError
+from sss_canonical_ros.errors import BagError, SssCanonicalError, os_error_line
 
 __all__ = [
     "BagMessage",
@@ -433,8 +433,6 @@ class BagReader:
 
 
 def _os_line(e: OSError) -> str:
-    from sss_canonical_ros.errors import os_error_line
-
     return os_error_line(e)
 
 
@@ -585,7 +583,6 @@ def _check_readable(path: Path) -> None:
     """Refuse, without opening them, inputs that would block or never end: a FIFO, a device
     or socket as the bag or as any file of a bag folder (``metadata.yaml`` a symlink to
     ``/dev/zero``), and a ``metadata.yaml`` beyond :data:`MAX_METADATA_BYTES`."""
-    from sss_canonical_ros.errors import SssCanonicalError
     from sss_canonical_ros.io.files import check_regular_input
 
     try:

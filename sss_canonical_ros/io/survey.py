@@ -63,6 +63,7 @@ from sss_canonical_ros.core.pose import (
     PoseLookup,
 )
 from sss_canonical_ros.errors import BagError, PingFormatError, SssCanonicalError
+from sss_canonical_ros.io.bags import open_bag
 from sss_canonical_ros.io.messages import ALTITUDE_TYPES, PING_TYPES, decode_altitude, decode_ping
 from sss_canonical_ros.io.navigation import (
     POSE_TYPES,
@@ -71,6 +72,8 @@ from sss_canonical_ros.io.navigation import (
     decode_pose,
     xtf_pose,
 )
+from sss_canonical_ros.io.sonar_metadata import TOPIC_PARAMETERS, read_sonar_metadata
+from sss_canonical_ros.io.xtf import read_xtf, read_xtf_header
 
 __all__ = [
     "BAD_MESSAGE",
@@ -257,7 +260,6 @@ class Survey:
             if self.ping_topic is not None or self.altitude_topic is not None:
                 raise SssCanonicalError("an XTF file has no topics: drop --ping-topic and "
                                         "--altitude-topic")
-            from sss_canonical_ros.io.xtf import read_xtf_header
 
             self.ping_topic, self.ping_type = "(XTF sonar pings)", "XTF"
             self.altitude_topic, self.altitude_type = "(SensorPrimaryAltitude)", "XTF"
@@ -267,8 +269,6 @@ class Survey:
             if 0 <= self.xtf_pair < len(header.pairs):
                 self._take_defaults(header.geometry(self.xtf_pair), "file header")
             return self
-        from sss_canonical_ros.io.bags import open_bag
-        from sss_canonical_ros.io.sonar_metadata import TOPIC_PARAMETERS, read_sonar_metadata
 
         # What the bag says of its sonar and pose topic (import-xtf), under the given.
         meta = read_sonar_metadata(self.path)
@@ -446,8 +446,6 @@ class Survey:
                 yield _Altitude(t, stamp_s, value)
 
     def _xtf_events(self) -> Iterator[SurveyPing | _Altitude | _Pose]:
-        from sss_canonical_ros.io.xtf import read_xtf
-
         projector = UtmProjector()
         for p in read_xtf(self.path, pair=self.xtf_pair):
             self.messages_read = p.index + 1

@@ -336,6 +336,17 @@ class _SlantRange:
         return value
 
 
+def _samples(info: XtfChannel, dtype: np.dtype | None, body: bytes, at: int,
+             n: int) -> np.ndarray | str:
+    """``n`` samples of a channel at byte ``at`` of a packet, or why they cannot be read."""
+    if info.sample_format == _IBM_FLOAT:
+        return "IBM float samples are not supported"
+    if dtype is None:
+        return (f"{info.bytes_per_sample} bytes per sample (format {info.sample_format}) is "
+                f"not a sample type XTF defines")
+    return np.frombuffer(body, dtype=dtype, count=n, offset=at).copy()
+
+
 @dataclass
 class _Reader:
     path: Path
@@ -344,14 +355,26 @@ class _Reader:
     index: int = 0
 
     def pings(self, f: BinaryIO) -> Iterator[XtfPing]:
+        """The pings of the pair, in file order (bad ones with ``bad`` set)."""
         x = _pyxtf()
-        start_size = ctypes.sizeof(x.XTFPacketStart)
         ping_size = ctypes.sizeof(x.XTFPingHeader)
-        chan_size = ctypes.sizeof(x.XTFPingChanHeader)
         port_no, starboard_no = self.header.pairs[self.pair]
-        channels = self.header.channels
         channel_map = _ChannelMap(self.header)
         slant = _SlantRange()
+        for offset, body in self._sonar_packets(f, x):
+            if len(body) < ping_size:
+                continue
+            ph = x.XTFPingHeader.from_buffer_copy(body[:ping_size])
+            found = self._channels(x, ph, body, offset, channel_map, (port_no, starboard_no))
+            if port_no not in found and starboard_no not in found:
+                continue  # another channel's packet (sub-bottom, the other frequency)
+            yield self._ping(ph, found, port_no, starboard_no, slant)
+            self.index += 1
+
+    def _sonar_packets(self, f: BinaryIO, x: Any) -> Iterator[tuple[int, bytes]]:
+        """``(offset, bytes)`` of each sonar packet; XtfError for a packet that is cut short
+        or declares more bytes than the file holds (never read or allocated past its end)."""
+        start_size = ctypes.sizeof(x.XTFPacketStart)
         offset = self.header.size
         file_size = os.fstat(f.fileno()).st_size
         f.seek(offset)
@@ -368,59 +391,52 @@ class _Reader:
             length = int(start.NumBytesThisRecord)
             if length < start_size:
                 raise XtfError(f"packet at byte {offset} declares {length} bytes")
-            if offset + length > file_size:  # never read (or allocate) past the file's end
+            if offset + length > file_size:
                 raise XtfError(f"the packet at byte {offset} declares {length} bytes "
                                f"(NumBytesThisRecord), but the file ends at byte {file_size}")
             body = head + f.read(length - start_size)
             if len(body) < length:
                 raise XtfError(f"the file ends inside the packet at byte {offset}")
+            if start.HeaderType == _SONAR_PACKET:
+                yield offset, body
             offset += length
-            if start.HeaderType != _SONAR_PACKET or length < ping_size:
-                continue
-            ph = x.XTFPingHeader.from_buffer_copy(body[:ping_size])
-            at = ping_size
-            found: dict[int, tuple[object, np.ndarray | str]] = {}
-            chans = []
-            for _ in range(int(ph.NumChansToFollow)):
-                if at + chan_size > length:
-                    break
-                chans.append((x.XTFPingChanHeader.from_buffer_copy(body[at:at + chan_size]),
-                              at + chan_size))
-                at += chan_size
-                ch = chans[-1][0]
-                # The channel's samples follow its header; their size needs its channel info.
-                number = len(chans) - 1
-                mapped = channel_map([int(c.ChannelNumber) for c, _ in chans])[number]
-                info = channels[mapped] if 0 <= mapped < len(channels) else None
-                n = int(ch.NumSamples)
-                if n == 0 and info is not None and info.legacy_samples > 0 and (
-                        at + info.legacy_samples * info.bytes_per_sample <= length):
-                    n = info.legacy_samples  # old files kept the count in the channel info
-                dtype = info.dtype if info is not None else None
-                size = n * (dtype.itemsize if dtype is not None else
-                            (info.bytes_per_sample if info is not None else 0))
-                if at + size > length:
-                    raise XtfError(f"packet at byte {offset - length}: channel {number} "
-                                   f"declares {size} bytes of samples, the packet holds "
-                                   f"{length - at}")
-                if info is not None and mapped in (port_no, starboard_no):
-                    if info.sample_format == _IBM_FLOAT:
-                        found[mapped] = (ch, "IBM float samples are not supported")
-                    elif dtype is None:
-                        found[mapped] = (ch, f"{info.bytes_per_sample} bytes per sample "
-                                             f"(format {info.sample_format}) is not a sample "
-                                             f"type XTF defines")
-                    else:
-                        found[mapped] = (ch, np.frombuffer(body, dtype=dtype, count=n,
-                                                           offset=at).copy())
-                at += size
-            if port_no not in found and starboard_no not in found:
-                continue  # another channel's packet (sub-bottom, the other frequency)
-            yield self._ping(ph, found, port_no, starboard_no, slant)
-            self.index += 1
 
-    def _ping(self, ph: Any, found: dict, port_no: int, starboard_no: int,
-              slant: _SlantRange) -> XtfPing:
+    def _channels(self, x: Any, ph: Any, body: bytes, offset: int, channel_map: _ChannelMap,
+                  wanted: tuple[int, int]) -> dict[int, tuple[Any, np.ndarray | str]]:
+        """The samples (or why there are none) of the ``wanted`` channels of one sonar packet
+        at ``offset``, by channel info index, with their channel headers."""
+        chan_size = ctypes.sizeof(x.XTFPingChanHeader)
+        channels, length = self.header.channels, len(body)
+        at = ctypes.sizeof(x.XTFPingHeader)
+        found: dict[int, tuple[Any, np.ndarray | str]] = {}
+        numbers: list[int] = []
+        for _ in range(int(ph.NumChansToFollow)):
+            if at + chan_size > length:
+                break
+            ch = x.XTFPingChanHeader.from_buffer_copy(body[at:at + chan_size])
+            at += chan_size
+            numbers.append(int(ch.ChannelNumber))
+            # The channel's samples follow its header; their size needs its channel info.
+            number = len(numbers) - 1
+            mapped = channel_map(numbers)[number]
+            info = channels[mapped] if 0 <= mapped < len(channels) else None
+            n = int(ch.NumSamples)
+            if n == 0 and info is not None and info.legacy_samples > 0 and (
+                    at + info.legacy_samples * info.bytes_per_sample <= length):
+                n = info.legacy_samples  # old files kept the count in the channel info
+            dtype = info.dtype if info is not None else None
+            size = n * (dtype.itemsize if dtype is not None else
+                        (info.bytes_per_sample if info is not None else 0))
+            if at + size > length:
+                raise XtfError(f"packet at byte {offset}: channel {number} declares {size} "
+                               f"bytes of samples, the packet holds {length - at}")
+            if info is not None and mapped in wanted:
+                found[mapped] = (ch, _samples(info, dtype, body, at, n))
+            at += size
+        return found
+
+    def _ping(self, ph: Any, found: dict[int, tuple[Any, np.ndarray | str]], port_no: int,
+              starboard_no: int, slant: _SlantRange) -> XtfPing:
         index = self.index
         stamp = _stamp(ph)
         altitude = float(ph.SensorPrimaryAltitude)
@@ -443,6 +459,7 @@ class _Reader:
         for side, samples in (("port", port), ("starboard", starboard)):
             if isinstance(samples, str):
                 return bad(f"{side}: {samples}")
+        assert not isinstance(port, str) and not isinstance(starboard, str)  # told above
         if port.size == 0 or starboard.size == 0:
             return bad(f"no samples (port {port.size}, starboard {starboard.size})")
         if port.shape != starboard.shape or port.dtype != starboard.dtype:

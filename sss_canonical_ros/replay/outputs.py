@@ -16,6 +16,9 @@ import numpy as np
 
 from sss_canonical_ros.core.geometry import GroundGrid
 from sss_canonical_ros.errors import SssCanonicalError, os_error_line
+from sss_canonical_ros.io.bags import check_overwritable
+from sss_canonical_ros.render.mono8 import display_limits, to_mono8, write_png_rows
+from sss_canonical_ros.render.plots import canonical_panel, raw_panel, save_figure, waterfall_figure
 from sss_canonical_ros.replay.summary import ReplaySummary
 
 __all__ = [
@@ -145,8 +148,6 @@ def waterfall_blocks(rows: np.ndarray | RowSpool, width: int | None = None,
     (newest ping) first: scaled like the waterfall (limits from a regular sub-sample of 512
     rows), columns shrunk (box filter) to at most ``width`` if given, one row per ping. Only
     one block is in memory at a time."""
-    from sss_canonical_ros.render.mono8 import display_limits, to_mono8
-
     n = rows.shape[0]
     step = max(1, math.ceil(n / 512))
     limits = display_limits(np.asarray(rows[::step], dtype=np.float64))
@@ -178,7 +179,6 @@ def check_paths(source: Path, output: Path, files: Sequence[Path | None], overwr
     """Every output checked before anything is read or written: none is the input, none may
     clobber what the user has (io/bags.py, io/files.py say what ``--overwrite`` may replace),
     and each folder they go to takes a new file."""
-    from sss_canonical_ros.io.bags import check_overwritable
     from sss_canonical_ros.io.files import check_replaceable, check_writable_folder
 
     if not source.exists():
@@ -260,8 +260,6 @@ def write_files(pipe: SpooledRows, summary: ReplaySummary, values: Mapping, png:
                  png_raw: Path | None, npz: Path | None, png_width: int | None,
                  overwrite: bool, figure: Path | None = None) -> None:
     """The PNG, NPZ and figure outputs, from the spooled rows of the pings written."""
-    from sss_canonical_ros.render.mono8 import write_png_rows
-
     for path, spool, what in ((png, pipe.canonical, "canonical"), (png_raw, pipe.raw, "raw")):
         if path is None:
             continue
@@ -291,13 +289,6 @@ def write_files(pipe: SpooledRows, summary: ReplaySummary, values: Mapping, png:
 def write_figure(path: Path, pipe: SpooledRows, summary: ReplaySummary, values: Mapping,
                  overwrite: bool) -> None:
     """Raw (by slant range) and canonical (by ground range) waterfalls side by side."""
-    from sss_canonical_ros.render.plots import (
-        canonical_panel,
-        raw_panel,
-        save_figure,
-        waterfall_figure,
-    )
-
     canonical = pipe.canonical.array() if pipe.canonical is not None else None
     raw = pipe.raw.array() if pipe.raw is not None else None
     grid = pipe.grid

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 from sss_canonical_ros.core.enums import SKIP_REASONS, PingStatus
 from sss_canonical_ros.errors import SssCanonicalError
+from sss_canonical_ros.render.table import fields
 
 __all__ = [
     "CANONICAL_POSE_TOPIC",
@@ -53,8 +54,6 @@ class ReplaySummary:
 
     def lines(self) -> list[str]:
         """The summary as printed: one aligned ``name  value`` line per fact."""
-        from sss_canonical_ros.render.table import fields
-
         skipped = sum(self.skipped.values())
         reasons = ", ".join(f"{k} {v}" for k, v in self.skipped.items() if v)
         rate = self.pings_read / self.total_seconds if self.total_seconds > 0 else math.nan

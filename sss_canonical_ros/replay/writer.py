@@ -7,7 +7,6 @@ import time
 from collections import deque
 from concurrent.futures import Future
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -19,8 +18,10 @@ from sss_canonical_ros.core.pipeline import PingPipeline
 from sss_canonical_ros.core.pose import angles_to_quaternion
 from sss_canonical_ros.core.transform import CanonicalTransform
 from sss_canonical_ros.errors import GridError
+from sss_canonical_ros.io.bags import BagWriter
 from sss_canonical_ros.io.pings import canonical_image_fields, mono8_image_fields
 from sss_canonical_ros.io.survey import SurveyPing
+from sss_canonical_ros.render.waterfall import Waterfall
 from sss_canonical_ros.replay.outputs import Columns, RowSpool
 from sss_canonical_ros.replay.signals import worker_init
 from sss_canonical_ros.replay.summary import (
@@ -29,10 +30,6 @@ from sss_canonical_ros.replay.summary import (
     WATERFALL_TOPIC,
     ReplaySummary,
 )
-
-if TYPE_CHECKING:  # imported where used: rosbags and the waterfall load only when needed
-    from sss_canonical_ros.io.bags import BagWriter
-    from sss_canonical_ros.render.waterfall import Waterfall
 
 __all__ = ["ChunkWriter"]
 
@@ -204,8 +201,6 @@ class ChunkWriter:
                 )
 
     def _waterfall_push(self, ping: SurveyPing, row: np.ndarray) -> None:
-        from sss_canonical_ros.render.waterfall import Waterfall
-
         if self._waterfall is None:
             self._waterfall = Waterfall(self.pipeline.parameters.waterfall_height, row.shape[0])
         self._waterfall.push(row, tag=ping)

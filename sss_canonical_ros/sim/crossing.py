@@ -22,6 +22,9 @@ from pathlib import Path
 
 import numpy as np
 
+from sss_canonical_ros.core.pose import angles_to_quaternion
+from sss_canonical_ros.io.bags import BagWriter
+from sss_canonical_ros.io.pings import ping_image_fields
 from sss_canonical_ros.sim.forward import intensity_gain, simulate_line
 from sss_canonical_ros.sim.options import SurveyOptions
 from sss_canonical_ros.sim.seafloor import Seafloor, make_seafloor
@@ -165,10 +168,6 @@ def write_crossing_bags(survey: CrossingSurvey, folder: str | Path, crs: str = "
     Returns the bag folders; the parameters a replay needs are
     :func:`crossing_parameters`.
     """
-    from sss_canonical_ros.core.pose import angles_to_quaternion
-    from sss_canonical_ros.io.bags import BagWriter
-    from sss_canonical_ros.io.pings import ping_image_fields
-
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     out = []

@@ -40,8 +40,10 @@ from sss_canonical_ros.core.parameters import (
     ParameterValue,
     validate_parameters,
 )
+from sss_canonical_ros.core.pose import angles_to_quaternion
 from sss_canonical_ros.errors import SimulationError
 from sss_canonical_ros.evaluation.pairs import save_pair
+from sss_canonical_ros.io.bags import BagWriter
 from sss_canonical_ros.io.pings import ping_image_fields
 from sss_canonical_ros.render.mono8 import to_mono8, write_png
 from sss_canonical_ros.sim.options import survey_to_world
@@ -124,9 +126,6 @@ def _write_truth(path: Path, survey: SimulatedSurvey, line: SurveyLine, bin_trut
 def _write_bag(path: Path, line: SurveyLine, encoding: str, overwrite: bool,
                progress: Callable[[int], None] | None,
                track: tuple[np.ndarray, np.ndarray, float]) -> None:
-    from sss_canonical_ros.core.pose import angles_to_quaternion
-    from sss_canonical_ros.io.bags import BagWriter  # rosbags: the optional "bags" extra
-
     stamps = line.stamps_ns
     east, north, heading = track
     roll = line.rolls_deg if line.rolls_deg is not None else np.zeros(len(stamps))
