@@ -10,6 +10,8 @@ setup(
     name=package_name,
     version="0.1.0",
     packages=find_packages(exclude=["test", "test.*", "benchmarks", "benchmarks.*"]),
+    # PEP 561: the package's own type hints are for its users' type checkers too.
+    package_data={package_name: ["py.typed"]},
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
@@ -29,7 +31,7 @@ setup(
         "test": ["pytest", "pytest-timeout", "hypothesis"],
         "batch": ["dask", "distributed", "bokeh", "tqdm"],
     },
-    zip_safe=True,
+    zip_safe=False,  # PEP 561: type checkers do not read a zipped egg
     maintainer="sss_canonical_ros maintainers",
     maintainer_email="maintainers@sss-canonical.dev",
     description="Sidescan sonar pings to a canonical representation, live (ROS 2) and offline.",

@@ -7,6 +7,7 @@ import shutil
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -88,9 +89,27 @@ def test_colcon_builds_the_package(tmp_path):
     assert list((share / "config").glob("*.yaml")), "config/*.yaml not installed"
     assert list((share / "launch").glob("*.py")), "launch/*.py not installed"
     site = next(prefix.glob("lib/python3*/site-packages"))
+    assert (site / "sss_canonical_ros" / "py.typed").is_file(), "py.typed not installed"
     check = subprocess.run(
         [sys.executable, "-c", "import sss_canonical_ros.core as c; print(c.__file__)"],
         capture_output=True, text=True, timeout=60, cwd=tmp_path,
         env={**env, "PYTHONPATH": str(site)},
     )
     assert check.returncode == 0 and str(site) in check.stdout, check.stderr
+
+
+@pytest.mark.slow
+def test_the_wheel_ships_py_typed(tmp_path):
+    """PEP 561: a pip-installed package carries its type hints (``py.typed``)."""
+    src = tmp_path / "src"
+    _copy_package(src)
+    built = subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "--no-build-isolation",
+         "--disable-pip-version-check", "-w", str(tmp_path / "dist"), str(src)],
+        capture_output=True, text=True, timeout=300)
+    assert built.returncode == 0, built.stdout[-2000:] + built.stderr[-2000:]
+    wheel = next((tmp_path / "dist").glob("sss_canonical_ros-*.whl"))
+    with zipfile.ZipFile(wheel) as zf:
+        names = set(zf.namelist())
+    assert "sss_canonical_ros/py.typed" in names
+    assert "sss_canonical_ros/core/chunks.py" in names

@@ -114,7 +114,8 @@ class AngularResponse:
     @property
     def angles(self) -> np.ndarray:
         """``(bins,)`` incidence angle of every bin centre, degrees."""
-        return self._centres.copy()
+        angles: np.ndarray = self._centres.copy()
+        return angles
 
     def table(self) -> np.ndarray:
         """``(2, bins)`` window mean per side (port, starboard) and angle bin, NaN without data."""

@@ -490,7 +490,8 @@ def select_altitude(
     return AltitudeChoice(math.nan, topic.reason, topic_)
 
 
-def range_fields(estimate: SonarAltitude, config: CanonicalConfig, n_samples: int) -> dict:
+def range_fields(estimate: SonarAltitude, config: CanonicalConfig,
+                 n_samples: int) -> dict[str, int | float]:
     """Field values of the ``sensor_msgs/Range`` published on ``sss/altitude_estimate``.
 
     Plain values (the node adds the ping's header): ``radiation_type`` ULTRASOUND,

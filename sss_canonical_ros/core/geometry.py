@@ -26,7 +26,8 @@ def ground_range(slant_range: np.ndarray, altitude: np.ndarray | float) -> np.nd
     """``G(r) = sqrt(max(r^2 - h^2, 0))``: where slant range ``r`` meets a flat floor, m."""
     d = np.square(slant_range) - np.square(altitude)
     np.maximum(d, 0.0, out=d)
-    return np.sqrt(d, out=d)
+    ground: np.ndarray = np.sqrt(d, out=d)
+    return ground
 
 
 @dataclass(frozen=True)

@@ -50,7 +50,7 @@ def beam_k(beam_width_deg: float) -> float:
 def _sinc(x: np.ndarray) -> np.ndarray:
     """``sin(x) / x``, 1 at 0 (B = 1 at x = 0, docs/spec.md section 1); ``x`` is scratch."""
     zero = x == 0
-    out = np.sin(x)
+    out: np.ndarray = np.sin(x)
     with np.errstate(divide="ignore", invalid="ignore"):
         out /= x
     out[zero] = 1.0
@@ -179,17 +179,20 @@ def inverse_lambertian(
         return None
     with np.errstate(divide="ignore", invalid="ignore"):
         if law == "cos":
-            return 1.0 / cos_theta
+            sec: np.ndarray = 1.0 / cos_theta
+            return sec
         if law == "cos2":
             sec = 1.0 / cos_theta
             sec *= sec
             return sec
         if law == "cot":
-            return sin_theta / cos_theta
+            tan: np.ndarray = sin_theta / cos_theta
+            return tan
     raise ValueError(f"lambertian_law must be one of none, cos, cos2, cot, got {law!r}")
 
 
-def beam_pattern_at_depression(phi_deg: np.ndarray | float, depression_deg: float, k: float):
+def beam_pattern_at_depression(phi_deg: np.ndarray | float, depression_deg: float,
+                               k: float) -> np.ndarray | float:
     """``B`` at depression angles ``phi_deg`` (degrees); a convenience for plots and tests."""
     phi = np.radians(np.asarray(phi_deg, dtype=np.float64))
     b = beam_pattern(np.sin(phi).reshape(-1), np.cos(phi).reshape(-1), depression_deg, k)
@@ -203,8 +206,10 @@ def lambertian(cos_theta: np.ndarray, sin_theta: np.ndarray, law: str) -> np.nda
     if law == "cos":
         return cos_theta
     if law == "cos2":
-        return cos_theta * cos_theta
+        cos2: np.ndarray = cos_theta * cos_theta
+        return cos2
     if law == "cot":
         with np.errstate(divide="ignore", invalid="ignore"):
-            return cos_theta / sin_theta
+            cot: np.ndarray = cos_theta / sin_theta
+        return cot
     raise ValueError(f"lambertian_law must be one of none, cos, cos2, cot, got {law!r}")

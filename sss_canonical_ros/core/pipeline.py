@@ -242,6 +242,7 @@ class PingPipeline:
         rows on the run's grid (float32, ``(N, 2m)`` or ``(2m,)``)."""
         rows = np.asarray(rows)
         if rows.ndim == 1:
-            return self.transforms(rows[np.newaxis], np.atleast_1d(altitudes),
-                                   slant_resolution, rolls)[0]
+            row: np.ndarray = self.transforms(rows[np.newaxis], np.atleast_1d(altitudes),
+                                              slant_resolution, rolls)[0]
+            return row
         return self.transforms(rows, altitudes, slant_resolution, rolls)

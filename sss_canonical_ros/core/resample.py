@@ -110,7 +110,8 @@ def _gather(per_sample: np.ndarray, pieces: Pieces) -> np.ndarray:
     """``(N, S, n)`` per-sample values -> ``(N, S, m)`` at the footprint of every head."""
     n_pings, rows, n = per_sample.shape
     base = (np.arange(n_pings * rows) * n).reshape(n_pings, rows, 1)
-    return per_sample.reshape(-1)[pieces.holder[:, np.newaxis] + base]
+    gathered: np.ndarray = per_sample.reshape(-1)[pieces.holder[:, np.newaxis] + base]
+    return gathered
 
 
 def _bin_sums(per_sample: np.ndarray, tail: np.ndarray, head: np.ndarray,
@@ -160,6 +161,6 @@ def bin_means(
         cover = pieces.cover[:, np.newaxis]
     total = _bin_sums(values, tail, head, pieces)
     with np.errstate(divide="ignore", invalid="ignore"):
-        means = total / cover
+        means: np.ndarray = total / cover
     np.copyto(means, np.nan, where=cover <= MIN_COVER_FRACTION * bin_width)
     return means

@@ -352,7 +352,8 @@ class CanonicalTransform:
                    ) -> np.ndarray:
         """``(N, 2, n)`` slant-range intensity corrected for beam and incidence angle
         (``sides`` itself with ``in_place``)."""
-        return np.multiply(sides, geo.factor, out=sides if in_place else None)
+        corrected: np.ndarray = np.multiply(sides, geo.factor, out=sides if in_place else None)
+        return corrected
 
     def _geometry(
         self, alts: np.ndarray, slant: _SlantCache, k0: int, k1: int, masks: bool = False,

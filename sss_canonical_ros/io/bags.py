@@ -82,7 +82,7 @@ __all__ = [
 ZSTD_LEVEL = 1
 
 
-def _zstd():
+def _zstd() -> Any:  # the module (untyped), where the Python version keeps it
     try:
         from compression import zstd  # type: ignore[import-not-found]  # Python >= 3.14
     except ImportError:
@@ -90,12 +90,12 @@ def _zstd():
     return zstd
 
 
-def _typestore(extra_types: Mapping[str, str] | None = None):
+def _typestore(extra_types: Mapping[str, str] | None = None) -> Any:
     from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
     store = get_typestore(Stores.ROS2_JAZZY)
     if extra_types:
-        types: dict = {}
+        types: dict[str, Any] = {}
         for name, text in extra_types.items():
             types.update(get_types_from_msg(text, name))
         store.register(types)
@@ -483,7 +483,7 @@ class _McapStreamBackend:
         self._channels: dict[tuple[int, int], tuple[str, str]] = {}  # -> (topic, msgtype)
         self.topics: dict[str, TopicInfo] = {}
         counts: dict[str, int] = {}
-        types: dict = {}
+        types: dict[str, Any] = {}
         try:
             for key, record in self._records():
                 self._note(key, record, types, counts)
@@ -502,7 +502,8 @@ class _McapStreamBackend:
                 for record in StreamReader(f, skip_magic=False, emit_chunks=False).records:
                     yield i, record
 
-    def _note(self, i: int, record: object, types: dict, counts: dict[str, int]) -> None:
+    def _note(self, i: int, record: object, types: dict[str, Any],
+              counts: dict[str, int]) -> None:
         from mcap.records import Channel, Message, Schema
         from rosbags.typesys import get_types_from_msg
 

@@ -84,9 +84,10 @@ def ping_from_buffer(
     order: Literal["<", ">"] = ">" if is_bigendian else "<"
     typed = dtype.newbyteorder(order) if dtype.itemsize > 1 else dtype
     raw = np.frombuffer(buf, dtype=np.uint8).reshape(height, step)[:, :row_bytes]
-    rows = np.ascontiguousarray(raw).view(typed).astype(dtype, copy=False)
+    rows: np.ndarray = np.ascontiguousarray(raw).view(typed).astype(dtype, copy=False)
     if layout == "row":
-        return rows[0].copy()
+        row: np.ndarray = rows[0].copy()
+        return row
     return np.concatenate([rows[0, ::-1], rows[1]])
 
 

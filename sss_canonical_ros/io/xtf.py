@@ -203,7 +203,7 @@ class XtfPing:
         return int(self.row.dtype.itemsize)
 
 
-def _pyxtf():  # noqa: ANN202 - the module, imported late (it is slow to import)
+def _pyxtf() -> Any:  # the module (untyped), imported late: it is slow to import
     import pyxtf
 
     return pyxtf
@@ -281,7 +281,7 @@ def read_xtf_header(path: str | Path) -> XtfHeader:
 
 def _stamp(h: Any) -> float:
     seconds = calendar.timegm((h.Year, h.Month, h.Day, h.Hour, h.Minute, h.Second))
-    return seconds + h.HSeconds / 100.0
+    return float(seconds + h.HSeconds / 100.0)
 
 
 def _finite_or_zero(value: Any) -> float:
@@ -344,7 +344,8 @@ def _samples(info: XtfChannel, dtype: np.dtype | None, body: bytes, at: int,
     if dtype is None:
         return (f"{info.bytes_per_sample} bytes per sample (format {info.sample_format}) is "
                 f"not a sample type XTF defines")
-    return np.frombuffer(body, dtype=dtype, count=n, offset=at).copy()
+    samples: np.ndarray = np.frombuffer(body, dtype=dtype, count=n, offset=at).copy()
+    return samples
 
 
 @dataclass
