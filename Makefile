@@ -38,7 +38,7 @@ endif
 export ROS_DOMAIN_ID
 export RMW_IMPLEMENTATION ?= rmw_fastrtps_cpp
 
-.PHONY: figures venv test lint pytest demo bench bench-all clean
+.PHONY: figures venv test lint pytest demo bench bench-all clean parameter-table
 
 venv: $(STAMP)
 
@@ -82,6 +82,10 @@ bench-all: bench
 
 clean:
 	rm -rf out build install log .pytest_cache .ruff_cache
+
+# docs/node.md's parameter table, from core/parameters.py (test/test_node_docs.py holds it so).
+parameter-table: venv
+	$(PY) test/node_docs.py
 
 # The pictures of README.md and docs/, made by the commands themselves (docs/img/ rewritten).
 IMG := docs/img

@@ -28,6 +28,7 @@ __all__ = [
     "Direction",
     "QosDefaults",
     "Topic",
+    "parameter_table",
     "topic",
     "usage",
     "wants_help",
@@ -147,6 +148,29 @@ def _parameter_line(spec: ParameterSpec) -> list[str]:
     body = textwrap.wrap(spec.description, 88, initial_indent=" " * 6,
                          subsequent_indent=" " * 6)
     return [head, *body]
+
+
+def parameter_table() -> str:
+    """The parameter table of docs/node.md (Markdown), one row per :data:`PARAMETERS` entry:
+    name, type, default, range or choices, meaning (test_node_docs.py holds the page to it).
+
+    >>> parameter_table().splitlines()[2]  # doctest: +ELLIPSIS
+    '| `slant_resolution` | float | `0.03` | [1e-05, 10] | Slant range per sample, m ...'
+    """
+    rows = ["| name | type | default | range / choices | meaning |", "|---|---|---|---|---|"]
+    for spec in PARAMETERS:
+        if spec.type is bool:
+            default, allowed = str(spec.default).lower(), "true, false"
+        elif spec.choices:
+            default, allowed = f"{spec.default}", ", ".join(spec.choices)
+        elif spec.low is not None and spec.high is not None:
+            default, allowed = repr(spec.default), f"[{spec.low:g}, {spec.high:g}]"
+        else:
+            default, allowed = f"{spec.default}" or '""', ""
+        meaning = spec.description.replace("|", "\\|")
+        rows.append(f"| `{spec.name}` | {spec.type.__name__} | `{default}` | {allowed} | "
+                    f"{meaning} |".replace(" |  |", " | |"))
+    return "\n".join(rows)
 
 
 def usage(prog: str = "sss_canonical_node") -> str:
