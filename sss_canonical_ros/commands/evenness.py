@@ -17,7 +17,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -27,9 +27,12 @@ import numpy as np
 from sss_canonical_ros.commands.options import add_survey_options
 from sss_canonical_ros.commands.progress import progress_bar
 from sss_canonical_ros.core import CanonicalConfig, GroundGrid
+from sss_canonical_ros.core.chunks import Chunker, PingChunk
+from sss_canonical_ros.core.enums import PingStatus
 from sss_canonical_ros.core.parameters import validate_parameters
 from sss_canonical_ros.core.pipeline import TransformSet
-from sss_canonical_ros.errors import SssCanonicalError
+from sss_canonical_ros.errors import GridError, SssCanonicalError
+from sss_canonical_ros.io.survey import Survey, SurveyPing
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -49,7 +52,7 @@ __all__ = [
 LAWS: tuple[str, ...] = ("none", "cos", "cos2", "cot", "adaptive")
 ANGLE_STEP_DEG = 5.0
 MAX_ANGLE_DEG = 85.0
-_BATCH = 64
+_CHUNK = 64  # pings per chunk (core/chunks.py): each is run through every law
 
 
 class AngleProfile:
@@ -99,7 +102,7 @@ class EvennessReport:
 
     source: str
     pings_used: int = 0
-    skipped: dict[str, int] = field(default_factory=dict)
+    skipped: dict[PingStatus, int] = field(default_factory=dict)
     angle_edges_deg: list[float] = field(default_factory=list)
     cv: dict[str, float] = field(default_factory=dict)
     means: dict[str, list[float]] = field(default_factory=dict)
@@ -177,27 +180,20 @@ def measure_evenness(
     ``laws`` is run). A ``slant_resolution`` given there wins over the input's own.
     ``progress(pings read, pings in the survey or None)`` is called as the pings are read.
     """
-    from sss_canonical_ros.io.survey import Survey
-
     given = dict(params or {})
     validate_parameters(given)
     runs: dict[str, _Law] = {}
     report = EvennessReport(source=str(source))
-    batch: list = []
 
-    def flush() -> None:
-        if not batch:
-            return
-        dr = float(batch[0].slant_resolution)  # the survey pipeline's decision
-        rows = np.stack([p.row for p in batch])
-        alts = np.array([p.altitude for p in batch], dtype=np.float64)
-        # The roll each ping's beam pattern takes (the pipeline's decision: use_attitude).
-        roll = np.array([p.roll_deg for p in batch], dtype=np.float64)
-        rolls = roll if roll.any() else None
-        for run_ in runs.values():
-            run_.add(rows, alts, dr, rolls)
-        report.pings_used += len(batch)
-        batch.clear()
+    def refused(pings: int, error: GridError) -> None:  # counted, as the replay counts them
+        reason = PingStatus.OVERSIZED_GRID
+        report.skipped[reason] = report.skipped.get(reason, 0) + pings
+
+    def use(chunks: Iterator[PingChunk[SurveyPing]]) -> None:
+        for c in chunks:  # the pipeline's slant resolution and rolls (use_attitude)
+            for run_ in runs.values():
+                run_.add(c.rows, c.altitudes, c.slant_resolution, c.rolls)
+            report.pings_used += len(c.pings)
 
     with Survey(source, ping_topic, altitude_topic, given, xtf_pair=xtf_pair,
                 progress=progress) as survey:
@@ -209,17 +205,13 @@ def measure_evenness(
         report.parameter_sources = survey.parameter_sources()
         report.default_law = str(values["lambertian_law"])
         report.source = survey.describe()
+        chunker: Chunker[SurveyPing] = Chunker(survey.pipeline, refused, _CHUNK)
         for ping in survey:
             if not ping.ok:
                 report.skipped[ping.reason] = report.skipped.get(ping.reason, 0) + 1
                 continue
-            if batch and (ping.row.shape != batch[0].row.shape
-                          or ping.slant_resolution != batch[0].slant_resolution):
-                flush()
-            batch.append(ping)
-            if len(batch) >= _BATCH:
-                flush()
-        flush()
+            use(chunker.add(ping))
+        use(chunker.flush())
     if report.pings_used == 0:
         raise SssCanonicalError(f"{source}: no ping with an altitude, nothing to measure")
     for law, run_ in runs.items():
