@@ -1,7 +1,7 @@
 """One chunking for every reader (core/chunks.py): pings gathered by width, sample type and
 slant resolution, at most CHUNK at a time, refused as oversized_grid when they would fix a grid
-too large; the replayer (replay.writer) and the readers of canonical rows (io.canonical, used
-by mosaic, pairs and batch --mosaic) cut the very same chunks."""
+too large; the replayer (replay.writer), the readers of canonical rows (io.canonical, used by
+mosaic and pairs) and evenness cut the very same chunks."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 """A survey as chunks of canonical rows with their pings (poses, stamps), for the readers that
-use the rows themselves (``mosaic``, ``pairs``, ``batch --mosaic``) rather than a bag.
+use the rows themselves (``mosaic``, ``pairs``) rather than a bag.
 
 The pings come from :class:`~sss_canonical_ros.io.survey.Survey` (altitude and pose association)
 and are transformed by the survey's own :class:`~sss_canonical_ros.core.pipeline.PingPipeline`

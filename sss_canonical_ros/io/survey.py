@@ -285,7 +285,7 @@ class Survey:
             self.holds = bag.describe()
             self.ping_topic = _pick(types, PING_TYPES, self.ping_topic, DEFAULT_PING_TOPIC,
                                     "ping", self.holds)
-            if (self.altitude_topic is None and self.altitude_source != "topic"
+            if (self.altitude_topic is None and self.altitude_source is not AltitudeSource.TOPIC
                     and not any(ty in ALTITUDE_TYPES for ty in types.values())):
                 self.altitude_topic = None  # no altitude at all: the sonar's own serves
             else:
@@ -388,10 +388,10 @@ class Survey:
                         else "")
             pose = f", pose {self.pose_topic} ({self.pose_type})" if self.pose_topic else ""
         source = self.altitude_source
-        if source == "sonar" or not recorded:
-            altitude = f"altitude from {sonar}" + ("" if source == "sonar" or recorded
+        if source is AltitudeSource.SONAR or not recorded:
+            altitude = f"altitude from {sonar}" + ("" if source is AltitudeSource.SONAR or recorded
                                                     else " (the input records none)")
-        elif source == "topic":
+        elif source is AltitudeSource.TOPIC:
             altitude = f"altitude from {recorded}"
         else:
             altitude = f"altitude from {recorded}, else {sonar}"

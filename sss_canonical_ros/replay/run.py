@@ -9,7 +9,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from sss_canonical_ros.core.altitude import FUTURE_TOLERANCE
-from sss_canonical_ros.core.enums import PingStatus
+from sss_canonical_ros.core.enums import AltitudeSource, PingStatus
 from sss_canonical_ros.core.parameters import validate_parameters
 from sss_canonical_ros.errors import SssCanonicalError
 from sss_canonical_ros.io.bags import BagWriter
@@ -124,8 +124,8 @@ def replay(
                     summary.pings_read += 1
                     pipe.crs = survey.crs  # known once the first pose has been read
                     if ping.ok:
-                        summary.sonar_altitudes += ping.altitude_from == "sonar"
-                        summary.topic_altitudes += ping.altitude_from == "topic"
+                        summary.sonar_altitudes += ping.altitude_from is AltitudeSource.SONAR
+                        summary.topic_altitudes += ping.altitude_from is AltitudeSource.TOPIC
                         pipe.add(ping)
                     else:
                         summary.skipped[ping.reason] = summary.skipped.get(ping.reason, 0) + 1
