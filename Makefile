@@ -55,9 +55,13 @@ $(STAMP): requirements-dev.txt setup.py
 	touch $(STAMP)
 
 # ruff; mypy (strict for core/ and io/, mypy.ini); the layer and cycle contracts (.importlinter).
+# numpy < 2.3 (the last for Python 3.10) gives np.ndarray no default type arguments, so there
+# every bare np.ndarray would be a missing-type-argument error: that one check is left to 3.11+.
+NUMPY_TYPE_ARGS = import numpy; print(tuple(map(int, numpy.__version__.split(".")[:2])) >= (2, 3))
+MYPY_FLAGS = $(if $(filter False,$(shell $(PY) -c '$(NUMPY_TYPE_ARGS)')),--disable-error-code type-arg)
 lint: venv
 	$(VENV)/bin/ruff check .
-	$(VENV)/bin/mypy
+	$(VENV)/bin/mypy $(MYPY_FLAGS)
 	$(VENV)/bin/lint-imports --no-cache --no-logo
 
 # The suite in TEST_JOBS processes (pytest-xdist), each in a DDS domain of its own (test/conftest.py).

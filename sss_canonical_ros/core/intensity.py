@@ -106,7 +106,7 @@ def inverse_sinc4(x: np.ndarray) -> np.ndarray:
                              and q32.min() >= -SINGLE_PRECISION_LIMIT)
     q32 *= q32
     q32 *= q32
-    q = q32.astype(np.float64)
+    q: np.ndarray = q32.astype(np.float64)
     if not fast:
         slow = ~(np.abs(np.sqrt(np.sqrt(q32))) <= SINGLE_PRECISION_LIMIT)
         xs = x[slow]
