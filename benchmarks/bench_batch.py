@@ -53,6 +53,7 @@ def _archive(sim: Path, archive: Path, files: int, lines: int) -> list[Path]:
 def _batch(archive: Path, out: Path, params: dict, workers: int) -> tuple[float, float, int]:
     """(total s, tasks s, pings read) of one batch on a fresh cluster of ``workers``."""
     from sss_canonical_ros.batch import Status, batch
+    from sss_canonical_ros.io.survey import SurveySource
 
     up: list[float] = []
     done: list[float] = []
@@ -62,7 +63,7 @@ def _batch(archive: Path, out: Path, params: dict, workers: int) -> tuple[float,
             done.append(time.perf_counter())
 
     t0 = time.perf_counter()
-    summary = batch([archive], out, params=params, workers=workers, progress=progress,
+    summary = batch(SurveySource([archive], params), out, workers=workers, progress=progress,
                     on_start=lambda s: up.append(time.perf_counter()))
     total = time.perf_counter() - t0
     tasks = done[0] - up[0]
@@ -73,13 +74,14 @@ def _batch(archive: Path, out: Path, params: dict, workers: int) -> tuple[float,
 
 
 def _sequential(files: list[Path], out: Path, params: dict) -> tuple[float, int]:
+    from sss_canonical_ros.io.survey import SurveySource
     from sss_canonical_ros.replay import replay
 
     out.mkdir()
     t0 = time.perf_counter()
     pings = 0
     for f in files:
-        s = replay(f, out / f.name / "canonical", npz=_npz(out / f.name), params=params)
+        s = replay(SurveySource(f, params), out / f.name / "canonical", npz=_npz(out / f.name))
         pings += s.pings_read
     return time.perf_counter() - t0, pings
 

@@ -38,13 +38,13 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from harness import median_time  # noqa: E402
 
-from sss_canonical_ros.commands.evenness import LAWS, measure_evenness  # noqa: E402
 from sss_canonical_ros.core import CanonicalConfig, CanonicalTransform  # noqa: E402
 from sss_canonical_ros.core.altitude import AltitudeLookup  # noqa: E402
 from sss_canonical_ros.core.bottom import SonarAltitudeEstimator, side_returns  # noqa: E402
 from sss_canonical_ros.core.pipeline import PingPipeline  # noqa: E402
 from sss_canonical_ros.core.transform import display_to_sides  # noqa: E402
-from sss_canonical_ros.io.survey import Survey  # noqa: E402
+from sss_canonical_ros.evaluation.evenness import LAWS, measure_evenness  # noqa: E402
+from sss_canonical_ros.io.survey import Survey, SurveySource  # noqa: E402
 from sss_canonical_ros.io.xtf import ChannelKind, read_xtf  # noqa: E402
 from sss_canonical_ros.io.xtf_writer import write_survey_xtf  # noqa: E402
 from sss_canonical_ros.render.table import table  # noqa: E402
@@ -91,7 +91,7 @@ def sonar_trace(path: Path) -> tuple[np.ndarray, np.ndarray, str]:
     """The sonar's altitude per ping (defaults, altitude_source sonar), the port side's raw
     first return (m, whatever it is), and the model the data chose."""
     est, first, kind = [], [], ""
-    with Survey(path, params={"altitude_source": "sonar"}) as survey:
+    with Survey(SurveySource(path, {"altitude_source": "sonar"})) as survey:
         for p in survey:
             if p.sonar is None:
                 continue

@@ -77,12 +77,13 @@ def _cpu_seconds() -> float:
 
 def _replay_child(bag: str, out: str, jobs: int, outputs: bool) -> None:
     """Run in a fresh process so that ru_maxrss is the replay's own peak (and its workers')."""
+    from sss_canonical_ros.io.survey import SurveySource
     from sss_canonical_ros.replay import replay
 
     params = {"slant_resolution": 0.03, "ground_resolution": 0.05}
     files = {"png": f"{out}.png", "npz": f"{out}.npz"} if outputs else {}
     cpu0 = _cpu_seconds()
-    s = replay(bag, out, params=params, jobs=jobs, **files)  # type: ignore[arg-type]
+    s = replay(SurveySource(bag, params), out, jobs=jobs, **files)  # type: ignore[arg-type]
     cpu = _cpu_seconds() - cpu0
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     worker = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
@@ -96,14 +97,14 @@ def _baseline(bag: Path, limit: int) -> tuple[int, float]:
     from sss_canonical_ros.core import CanonicalConfig, canonicalize
     from sss_canonical_ros.io.bags import BagWriter
     from sss_canonical_ros.io.pings import canonical_image_fields
-    from sss_canonical_ros.io.survey import read_survey
+    from sss_canonical_ros.io.survey import SurveySource, read_survey
 
     cfg = CanonicalConfig(slant_resolution=0.03, ground_resolution=0.05)
     out = bag.parent / "baseline_out"
     start = time.perf_counter()
     n = 0
     with BagWriter(out, overwrite=True) as writer:
-        for p in read_survey(bag, params={"slant_resolution": 0.03}):
+        for p in read_survey(SurveySource(bag, {"slant_resolution": 0.03})):
             if p.ok:
                 row = canonicalize(p.row, p.altitude, cfg)
                 writer.write_image("/sss/canonical", p.log_time_ns, p.stamp_ns, p.frame_id,

@@ -24,8 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
-from sss_canonical_ros.commands.evenness import AngleProfile, measure_evenness
 from sss_canonical_ros.core.pipeline import TransformSet
+from sss_canonical_ros.evaluation.evenness import AngleProfile, measure_evenness
+from sss_canonical_ros.io.survey import SurveySource
 from sss_canonical_ros.sim import SurveyOptions, simulate_survey
 from sss_canonical_ros.sim.forward import side_cells
 from sss_canonical_ros.sim.survey import canonical_config
@@ -142,7 +143,8 @@ def simulated(figures: Path | None) -> None:
 
 def real(figures: Path | None) -> None:
     print(f"\nreal XTF {XTF.name}: evenness (CV over incidence bins, lower is more even)")
-    reports = {flag: measure_evenness(XTF, {"use_attitude": flag}) for flag in (False, True)}
+    reports = {flag: measure_evenness(SurveySource(XTF, {"use_attitude": flag}))
+               for flag in (False, True)}
     laws = list(reports[False].cv)
     header = f"{'use_attitude':>12} | " + " | ".join(f"{law:>8}" for law in laws)
     print(header)

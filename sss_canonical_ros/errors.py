@@ -41,10 +41,11 @@ class BagError(SssCanonicalError):
 class XtfError(SssCanonicalError):
     """An XTF file cannot be read: not XTF, truncated or corrupt, or no sidescan channels.
 
-    ``summary`` is what an import wrote before the fault, where one was under way.
+    ``summary`` is what an import wrote before the fault, where one was under way
+    (io.xtf_import ``XtfImportSummary``).
     """
 
-    summary: dict[str, Any] | None = None
+    summary: Any = None
 
 
 class SimulationError(SssCanonicalError, ValueError):

@@ -7,6 +7,7 @@ import pytest
 
 from sss_canonical_ros.core import CanonicalConfig
 from sss_canonical_ros.core.bottom import SonarAltitudeEstimator
+from sss_canonical_ros.io.survey import SurveySource
 from sss_canonical_ros.io.xtf import read_xtf
 from sss_canonical_ros.replay import replay
 
@@ -14,7 +15,8 @@ from sss_canonical_ros.replay import replay
 @pytest.mark.parametrize("source", ["sonar", "topic_then_sonar"])
 def test_replay_takes_the_sonar_altitude(xtf_path, tmp_path, source):
     npz = tmp_path / "c.npz"
-    summary = replay(xtf_path, tmp_path / "bag", params={"altitude_source": source}, npz=npz)
+    summary = replay(SurveySource(xtf_path, {"altitude_source": source}), tmp_path / "bag",
+                     npz=npz)
     pings = list(read_xtf(xtf_path))
     # The first ping's altitude is 0 ("unknown") in the file: only the sonar can place it.
     assert summary.pings_read == 461 and summary.pings_written == 461
@@ -33,6 +35,6 @@ def test_replay_takes_the_sonar_altitude(xtf_path, tmp_path, source):
 
 
 def test_topic_alone_skips_the_ping_without_altitude(xtf_path, tmp_path):
-    summary = replay(xtf_path, tmp_path / "bag", params={"altitude_source": "topic"})
+    summary = replay(SurveySource(xtf_path, {"altitude_source": "topic"}), tmp_path / "bag")
     assert summary.pings_written == 460 and summary.skipped["no_altitude"] == 1
     assert summary.sonar_altitudes == 0

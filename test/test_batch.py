@@ -21,10 +21,12 @@ import pytest
 from bagfactory import read_canonical
 
 from sss_canonical_ros.batch import BAG, DONE, MANIFEST, NPZ
-from sss_canonical_ros.batch.tasks import PARTIAL_MARK, InputTask, run_input
+from sss_canonical_ros.batch.inputs import InputTask
+from sss_canonical_ros.batch.tasks import PARTIAL_MARK, run_input
 from sss_canonical_ros.commands.main import main
 from sss_canonical_ros.io.bags import INCOMPLETE_MARKER
 from sss_canonical_ros.io.parameter_file import load_parameter_file
+from sss_canonical_ros.io.survey import SurveySource
 from sss_canonical_ros.replay import ReplayIncomplete, replay
 
 pytestmark = pytest.mark.slow  # cross-process: Dask workers
@@ -50,7 +52,7 @@ def survey(tmp_path_factory, xtf_path):
         ref = root / "ref" / name
         ref.mkdir(parents=True)
         try:
-            replay(src, ref / BAG, npz=ref / NPZ, params=params)
+            replay(SurveySource(src, params), ref / BAG, npz=ref / NPZ)
         except ReplayIncomplete:
             assert name == "cut"
         refs[name] = ref
@@ -311,7 +313,7 @@ def test_a_replay_process_killed_mid_file_fails_its_input_alone(long_bag, tmp_pa
     src, params = long_bag
     out = tmp_path / "out"
     out.mkdir()
-    task = InputTask(str(src), str(out), "line_0", "0" * 64, params)
+    task = InputTask(SurveySource(src, params), str(out), "line_0", "0" * 64)
     killed: list[int] = []
 
     def kill_mid_file() -> None:
@@ -345,7 +347,7 @@ def test_the_replay_process_dies_with_its_worker(long_bag, tmp_path):
     worker = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE)
     try:
         assert worker.stdin is not None
-        task = InputTask(str(src), str(tmp_path), "line_0", "0" * 64, params)
+        task = InputTask(SurveySource(src, params), str(tmp_path), "line_0", "0" * 64)
         worker.stdin.write(pickle.dumps((task, str(tmp_path))))
         worker.stdin.close()
         # Caught writing: its bag open (the marker is there until the bag is closed).

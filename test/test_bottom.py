@@ -9,7 +9,6 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from sss_canonical_ros.commands.sonar_altitude import trace_altitude
 from sss_canonical_ros.core import (
     CanonicalConfig,
     SonarAltitudeEstimator,
@@ -21,6 +20,7 @@ from sss_canonical_ros.core.altitude import AltitudeLookup
 from sss_canonical_ros.core.bottom import NO_RETURN, NO_SONAR_ALTITUDE, OUTLIER, SIDES_DISAGREE
 from sss_canonical_ros.core.parameters import validate_parameters
 from sss_canonical_ros.errors import ConfigError
+from sss_canonical_ros.evaluation.altitude import trace_altitude
 
 DR = 0.03
 N = 1000

@@ -8,9 +8,10 @@ import math
 import numpy as np
 import pytest
 
-from sss_canonical_ros.commands.evenness import LAWS, AngleProfile, measure_evenness
 from sss_canonical_ros.commands.main import main
 from sss_canonical_ros.core import make_ground_grid
+from sss_canonical_ros.evaluation.evenness import LAWS, AngleProfile, measure_evenness
+from sss_canonical_ros.io.survey import SurveySource
 
 
 def test_a_flat_waterfall_scores_zero_and_an_angle_ramp_its_own_cv():
@@ -39,7 +40,8 @@ def test_nan_bins_and_angles_outside_the_bins_are_left_out():
 
 
 def test_on_the_real_survey_adaptive_is_flat_and_beats_every_fixed_law(xtf_path):
-    report = measure_evenness(xtf_path, {"altitude_source": "topic"})  # recorded altitudes
+    # recorded altitudes
+    report = measure_evenness(SurveySource(xtf_path, {"altitude_source": "topic"}))
     assert list(report.cv) == list(LAWS)
     assert report.pings_used == 460 and report.skipped == {"no_altitude": 1}
     # The fixed laws as measured with the transform of docs/spec.md.
@@ -81,7 +83,7 @@ def test_a_bag_gives_the_numbers_of_its_xtf(xtf_path, tmp_path):
     bag = tmp_path / "survey"
     assert main(["import-xtf", str(xtf_path), "-o", str(bag), "-q"]) == 0
     params = load_parameter_file(tmp_path / "survey.params.yaml")
-    from_bag = measure_evenness(bag, params)
+    from_bag = measure_evenness(SurveySource(bag, params))
     from_xtf = measure_evenness(xtf_path)
     assert from_bag.pings_used == from_xtf.pings_used
     for law in LAWS:

@@ -10,7 +10,7 @@ import pytest
 import yaml
 
 from sss_canonical_ros.commands.main import main
-from sss_canonical_ros.commands.mosaic import Reprojection
+from sss_canonical_ros.mosaic.crs import Reprojection
 from sss_canonical_ros.replay.stream import canonical_batches
 from sss_canonical_ros.sim.crossing import (
     crossing_parameters,

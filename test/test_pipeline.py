@@ -8,11 +8,12 @@ import math
 import numpy as np
 import pytest
 
-from sss_canonical_ros.commands.map_keypoints import ping_geometry
 from sss_canonical_ros.core import CanonicalConfig, CanonicalTransform
 from sss_canonical_ros.core.altitude import AltitudeLookup
 from sss_canonical_ros.core.enums import AltitudeSource
 from sss_canonical_ros.core.pipeline import PingPipeline, TransformSet
+from sss_canonical_ros.evaluation.keypoints import ping_geometry
+from sss_canonical_ros.io.survey import SurveySource
 from sss_canonical_ros.replay import replay
 
 OK_5M = AltitudeLookup(5.0, "ok", 0.0)
@@ -83,8 +84,8 @@ def test_one_grid_for_every_slant_resolution_of_a_run():
 @pytest.mark.parametrize("source", [s.value for s in AltitudeSource])
 def test_map_keypoints_and_replay_agree_on_every_ping_altitude(source, xtf_path, tmp_path):
     params = {"altitude_source": source}
-    geometry = ping_geometry(xtf_path, params)
-    summary = replay(xtf_path, tmp_path / "out", params=params, npz=tmp_path / "c.npz")
+    geometry = ping_geometry(SurveySource(xtf_path, params))
+    summary = replay(SurveySource(xtf_path, params), tmp_path / "out", npz=tmp_path / "c.npz")
     written = np.load(tmp_path / "c.npz")["altitudes"]
     mapped = geometry.altitude[np.isfinite(geometry.altitude)]
     assert summary.pings_written == written.size == mapped.size > 400

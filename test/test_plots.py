@@ -142,8 +142,8 @@ def test_matplotlib_is_imported_only_when_a_figure_is_drawn():
 
 
 def test_evenness_and_altitude_pictures_are_labelled_figures(xtf_path, tmp_path):
-    from sss_canonical_ros.commands.evenness import evenness_figure, measure_evenness
-    from sss_canonical_ros.commands.sonar_altitude import trace_altitude, trace_figure
+    from sss_canonical_ros.evaluation.altitude import trace_altitude, trace_figure
+    from sss_canonical_ros.evaluation.evenness import evenness_figure, measure_evenness
 
     report = measure_evenness(xtf_path)
     (ax,) = evenness_figure(report).axes
@@ -166,11 +166,10 @@ def test_evenness_and_altitude_pictures_are_labelled_figures(xtf_path, tmp_path)
 
 
 def test_fig5_has_three_slant_panels_and_a_ground_panel(xtf_path):
-    from sss_canonical_ros.commands.figures import read_rows
     from sss_canonical_ros.core.parameters import config_from_parameters, validate_parameters
-    from sss_canonical_ros.evaluation.figures import stage_figure
+    from sss_canonical_ros.evaluation.figures import read_rows, stage_figure
 
-    rows, alts, dr = read_rows(xtf_path, {}, count=100)
+    rows, alts, dr = read_rows(xtf_path, count=100)
     config = config_from_parameters(validate_parameters({"slant_resolution": dr,
                                                          "lambertian_law": "cos2"}))  # Fig. 5
     fig = stage_figure(rows, alts, config, first_ping=0)

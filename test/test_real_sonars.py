@@ -18,12 +18,12 @@ import math
 import numpy as np
 import pytest
 
-from sss_canonical_ros.commands.evenness import measure_evenness
 from sss_canonical_ros.commands.main import main
-from sss_canonical_ros.commands.sonar_altitude import trace_altitude
 from sss_canonical_ros.core.altitude import AltitudeLookup
 from sss_canonical_ros.core.enums import FirstReturnKind
 from sss_canonical_ros.core.pipeline import PingPipeline
+from sss_canonical_ros.evaluation.altitude import trace_altitude
+from sss_canonical_ros.evaluation.evenness import measure_evenness
 from sss_canonical_ros.io.xtf import ChannelKind, read_xtf
 from sss_canonical_ros.io.xtf_writer import write_survey_xtf
 from sss_canonical_ros.sim import SurveyOptions, simulate_survey, traits

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from bagfactory import STORE, altitude_msg, header, image_msg
 
-from sss_canonical_ros.commands.import_xtf import xtf_encoding
 from sss_canonical_ros.errors import PingFormatError, XtfError
 from sss_canonical_ros.io.messages import decode_altitude, decode_ping
+from sss_canonical_ros.io.xtf_import import xtf_encoding
 
 T = 1_700_000_000_250_000_000
 

@@ -14,6 +14,7 @@ from sss_canonical_ros.core.pose import angles_to_quaternion, quaternion_to_angl
 from sss_canonical_ros.errors import BagError
 from sss_canonical_ros.io.bags import BagWriter, open_bag
 from sss_canonical_ros.io.pings import ping_image_fields
+from sss_canonical_ros.io.survey import SurveySource
 from sss_canonical_ros.replay import replay
 
 T0_NS = 1_700_000_000_000_000_000
@@ -42,7 +43,7 @@ def test_bag_pose_topic_to_npz_and_canonical_pose(tmp_path):
     rows, nav = _bag(tmp_path / "in", pose_from=0.35)
     params = {"slant_resolution": 0.05, "ground_resolution": 0.05, "pose_topic": "odom",
               "max_pose_age": 0.15, "lambertian_law": "cos2"}  # compared ping by ping
-    s = replay(tmp_path / "in", tmp_path / "out", params=params, npz=tmp_path / "c.npz")
+    s = replay(SurveySource(tmp_path / "in", params), tmp_path / "out", npz=tmp_path / "c.npz")
     z = np.load(tmp_path / "c.npz")
     assert str(z["crs"]) == "map" and z["position"].shape == (20, 2)
     # Pings before the first fix have no pose; pose every 0.2 s from 0.4 s on.
@@ -75,7 +76,7 @@ def test_use_attitude_false_keeps_the_level_model(tmp_path):
     rows, _ = _bag(tmp_path / "in")
     params = {"slant_resolution": 0.05, "ground_resolution": 0.05, "pose_topic": "/odom",
               "use_attitude": False, "lambertian_law": "cos2"}  # compared ping by ping
-    replay(tmp_path / "in", tmp_path / "out", params=params, npz=tmp_path / "c.npz")
+    replay(SurveySource(tmp_path / "in", params), tmp_path / "out", npz=tmp_path / "c.npz")
     z = np.load(tmp_path / "c.npz")
     cfg = config_from_parameters(validate_parameters(params))
     assert np.isfinite(z["roll_deg"]).all()  # the pose is there...
@@ -84,7 +85,7 @@ def test_use_attitude_false_keeps_the_level_model(tmp_path):
 
 def test_without_pose_topic_the_keys_are_nan(tmp_path):
     _bag(tmp_path / "in")
-    replay(tmp_path / "in", tmp_path / "out", params={"slant_resolution": 0.05},
+    replay(SurveySource(tmp_path / "in", {"slant_resolution": 0.05}), tmp_path / "out",
            npz=tmp_path / "c.npz")
     z = np.load(tmp_path / "c.npz")
     assert str(z["crs"]) == "" and np.isnan(z["position"]).all()
@@ -94,8 +95,8 @@ def test_without_pose_topic_the_keys_are_nan(tmp_path):
 
 def test_poses_in_another_frame_are_ignored_and_counted(tmp_path):
     _bag(tmp_path / "in", frames=("map", "odom"))
-    s = replay(tmp_path / "in", tmp_path / "out",
-               params={"slant_resolution": 0.05, "pose_topic": "/odom"})
+    s = replay(SurveySource(tmp_path / "in", {"slant_resolution": 0.05, "pose_topic": "/odom"}),
+               tmp_path / "out")
     assert s.crs == "map" and s.pose_ignored == 5
     assert any("5 pose samples ignored" in line for line in s.lines())
 
@@ -110,8 +111,8 @@ def test_a_pose_stamped_far_after_its_log_time_is_ignored_and_counted(tmp_path):
             bag.write_odometry("/odom", t, stamp, "map", "base", float(i), 0.0,
                                angles_to_quaternion(90.0))
             bag.write_image("/sss/raw", t, t, "sss", ping_image_fields(rows[i], "mono16"))
-    s = replay(tmp_path / "in2", tmp_path / "out", npz=tmp_path / "c.npz",
-               params={"slant_resolution": 0.05, "pose_topic": "/odom"})
+    s = replay(SurveySource(tmp_path / "in2", {"slant_resolution": 0.05, "pose_topic": "/odom"}),
+               tmp_path / "out", npz=tmp_path / "c.npz")
     z = np.load(tmp_path / "c.npz")
     assert s.pose_ignored == 1 and s.pings_without_pose == 0
     assert z["position"][3] == pytest.approx((3.0, 0.0))  # between its neighbours, not shadowed
@@ -120,17 +121,18 @@ def test_a_pose_stamped_far_after_its_log_time_is_ignored_and_counted(tmp_path):
 def test_missing_or_wrong_pose_topic_is_refused(tmp_path):
     _bag(tmp_path / "in")
     with pytest.raises(BagError, match="pose topic /nav is not in the bag"):
-        replay(tmp_path / "in", tmp_path / "a", params={"pose_topic": "/nav"})
+        replay(SurveySource(tmp_path / "in", {"pose_topic": "/nav"}), tmp_path / "a")
     with pytest.raises(BagError, match="has type std_msgs/msg/Float32"):
-        replay(tmp_path / "in", tmp_path / "b", params={"pose_topic": "/altitude"})
+        replay(SurveySource(tmp_path / "in", {"pose_topic": "/altitude"}), tmp_path / "b")
 
 
 def test_xtf_replay_pose_is_the_navigation_record(tmp_path, xtf_path):
     import pyxtf
     from pyproj import Proj, Transformer
 
-    s = replay(xtf_path, tmp_path / "out", npz=tmp_path / "c.npz",
-               params={"altitude_source": "topic"})  # the 460 pings with a recorded altitude
+    # the 460 pings with a recorded altitude
+    s = replay(SurveySource(xtf_path, {"altitude_source": "topic"}), tmp_path / "out",
+               npz=tmp_path / "c.npz")
     z = np.load(tmp_path / "c.npz")
     assert str(z["crs"]) == "EPSG:32619" and s.poses_written == s.pings_written == 460
     with warnings.catch_warnings():

@@ -13,6 +13,7 @@ from sss_canonical_ros.core.pose import column_world_positions
 from sss_canonical_ros.errors import SimulationError
 from sss_canonical_ros.io.bags import open_bag
 from sss_canonical_ros.io.parameter_file import load_parameter_file
+from sss_canonical_ros.io.survey import SurveySource
 from sss_canonical_ros.replay import replay
 from sss_canonical_ros.sim import SurveyOptions, simulate_survey, write_survey
 from sss_canonical_ros.sim.survey import canonical_config, survey_to_world
@@ -60,7 +61,7 @@ def test_replayed_bins_lie_on_their_truth(posed_survey, tmp_path):
     params = load_parameter_file(out / "params.yaml")
     for line in survey.lines:
         i = line.index
-        s = replay(out / "bags" / f"line_{i}", tmp_path / f"c{i}", params=params,
+        s = replay(SurveySource(out / "bags" / f"line_{i}", params), tmp_path / f"c{i}",
                    npz=tmp_path / f"c{i}.npz")
         assert s.poses_written == OPTIONS.pings and s.pings_without_pose == 0
         z = np.load(tmp_path / f"c{i}.npz")

@@ -12,11 +12,11 @@ alone; a rerun skips the inputs whose outputs are complete for the same input an
 ['ok', 'failed', 'skipped', 'pending']
 """
 
-from sss_canonical_ros.batch.inputs import BatchInput, find_inputs, input_hash
+from sss_canonical_ros.batch.inputs import BAG, NPZ, BatchInput, InputTask, find_inputs, input_hash
 from sss_canonical_ros.batch.manifest import MANIFEST, Entry, Manifest, Status
-from sss_canonical_ros.batch.mosaic import MosaicOptions
+from sss_canonical_ros.batch.mosaic import BatchMosaic
 from sss_canonical_ros.batch.run import BatchInterrupted, BatchSummary, batch
-from sss_canonical_ros.batch.tasks import BAG, DONE, NPZ, InputTask, run_input
+from sss_canonical_ros.batch.tasks import DONE, run_input
 
 __all__ = [
     "BAG",
@@ -25,11 +25,11 @@ __all__ = [
     "NPZ",
     "BatchInput",
     "BatchInterrupted",
+    "BatchMosaic",
     "BatchSummary",
     "Entry",
     "InputTask",
     "Manifest",
-    "MosaicOptions",
     "Status",
     "batch",
     "find_inputs",

@@ -13,7 +13,7 @@ The child dies with its worker (``prctl(PR_SET_PDEATHSIG)`` and a watcher, as th
 workers) and ignores the stop signals: the batch decides, and a killed child leaves only the
 partial folder, which no rerun counts as done (docs/batch.md).
 
-Protocol: the task (batch/tasks.py ``InputTask``) and the folder to write are pickled on the
+Protocol: the task (batch/inputs.py ``InputTask``) and the folder to write are pickled on the
 child's stdin; the child writes JSON lines to the pipe
 named by ``--report-fd``: ``{"read": n, "total": t}`` at most twice a second, then one
 ``{"result": {...}}``. Its stdout and stderr are not part of it (a library's warning cannot
@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO
 
-from sss_canonical_ros.batch.tasks import BAG, NPZ, InputTask
+from sss_canonical_ros.batch.inputs import BAG, NPZ, InputTask
 
 __all__ = ["ChildResult", "replay_in_child"]
 
@@ -64,7 +64,8 @@ def replay_in_child(task: InputTask, folder: str | Path,
 
     Never raises for a bad input or a dead child: the result says why.
 
-    >>> task = InputTask("/nonexistent.xtf", "/tmp", "never", "0" * 64)
+    >>> from sss_canonical_ros.io.survey import SurveySource
+    >>> task = InputTask(SurveySource("/nonexistent.xtf"), "/tmp", "never", "0" * 64)
     >>> r = replay_in_child(task, "/tmp/never")
     >>> r.ok, "nonexistent" in r.reason
     (False, True)
@@ -148,9 +149,7 @@ def _run(task: InputTask, folder: Path,
     result = ChildResult()
     summary = None
     try:
-        summary = replay(task.source, folder / BAG, npz=folder / NPZ, params=task.params,
-                         ping_topic=task.ping_topic, altitude_topic=task.altitude_topic,
-                         xtf_pair=task.xtf_pair, progress=progress)
+        summary = replay(task.survey, folder / BAG, npz=folder / NPZ, progress=progress)
         result.ok = True
     except ReplayIncomplete as e:
         summary = e.summary

@@ -1,6 +1,6 @@
-"""The inputs of a batch: folders expanded into surveys, an output name each, and the hash
-that says whether an earlier output is still the output of this input with these parameters
-(docs/spec.md section 6)."""
+"""The inputs of a batch: folders expanded into surveys, an output name each, the hash that
+says whether an earlier output is still the output of this input with these parameters, and
+the task a worker runs for one input (docs/spec.md section 6)."""
 
 from __future__ import annotations
 
@@ -13,8 +13,14 @@ from pathlib import Path
 
 from sss_canonical_ros import __version__
 from sss_canonical_ros.errors import SssCanonicalError
+from sss_canonical_ros.io.survey import SurveySource
 
-__all__ = ["BatchInput", "find_inputs", "input_hash", "is_survey"]
+__all__ = ["BAG", "NPZ", "BatchInput", "InputTask", "find_inputs", "input_hash", "is_survey"]
+
+BAG = "canonical"
+"""``OUTDIR/<name>/canonical/``: the canonical rosbag2 folder, as ``replay -o`` writes it."""
+NPZ = "canonical.npz"
+"""``OUTDIR/<name>/canonical.npz``, as ``replay --npz`` writes it."""
 
 #: Survey files found under a folder (a rosbag2 folder is any folder holding metadata.yaml).
 SURVEY_SUFFIXES = (".mcap", ".xtf")
@@ -30,6 +36,26 @@ class BatchInput:
     """``OUTDIR/<name>/`` receives its outputs; unique in the batch."""
     missing: str = ""
     """Non-empty: the input cannot be run, and this is why (one line)."""
+
+
+@dataclass(frozen=True)
+class InputTask:
+    """What a worker needs to run one input (pickled to the worker, and on to its replay
+    process): the survey and how to read it, where its outputs go, and their hash."""
+
+    survey: SurveySource
+    """One input, with the batch's parameters, topics and XTF pair."""
+    outdir: str
+    name: str
+    hash: str
+    overwrite: bool = False
+    progress_topic: str = ""
+    """Dask event topic for the pings read so far (empty: none)."""
+
+    @property
+    def source(self) -> str:
+        """The input's path, as the manifest names it."""
+        return str(self.survey.path)
 
 
 def is_survey(path: Path) -> bool:

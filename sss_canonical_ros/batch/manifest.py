@@ -1,19 +1,22 @@
 """``OUTDIR/manifest.json``: every input of a batch with what became of it, rewritten
-atomically (a temporary file renamed over it) as inputs finish (docs/spec.md section 6)."""
+atomically (a temporary file renamed over it, sss_canonical_ros.files) as inputs finish
+(docs/spec.md section 6). A ``manifest.json`` in OUTDIR that is not a batch's is refused."""
 
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 import time
 from dataclasses import asdict, dataclass, field
 from enum import Enum
 from pathlib import Path
 
-__all__ = ["MANIFEST", "Entry", "Manifest", "Status", "write_json_atomic"]
+from sss_canonical_ros.files import FileFormat, FileKind, write_whole
+
+__all__ = ["MANIFEST", "MANIFEST_JSON", "Entry", "Manifest", "Status", "write_json"]
 
 MANIFEST = "manifest.json"
+#: The manifest, as a rerun knows one a batch wrote (what it may replace).
+MANIFEST_JSON = FileFormat(FileKind.JSON, ("counts", "inputs"), "batch manifest")
 
 
 class Status(str, Enum):
@@ -52,19 +55,13 @@ class Entry:
         return cls(**known)
 
 
-def write_json_atomic(path: Path, doc: object) -> None:
-    """Write ``doc`` to ``path`` so that a reader sees the old file or the new, never half."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as f:
-            json.dump(doc, f, indent=1)
-            f.write("\n")
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+def write_json(path: Path, doc: object, fmt: FileFormat, overwrite: bool = False,
+               checked: bool = False) -> None:
+    """``doc`` as ``path`` (indented), synced and renamed into place: a reader sees the old
+    file or the new, never half (``checked``: the caller has checked ``path`` is its own)."""
+    text = json.dumps(doc, indent=1) + "\n"
+    write_whole(path, lambda f: f.write(text), fmt, overwrite, text=True, durable=True,
+                checked=checked)
 
 
 @dataclass
@@ -77,6 +74,7 @@ class Manifest:
     min_interval: float = 0.5
     """Seconds between rewrites while inputs finish (a batch of thousands stays cheap)."""
     _last: float = 0.0
+    _written: bool = False  # once written, the file is this manifest's own: not re-checked
 
     def counts(self) -> dict[str, int]:
         out = {s.value: 0 for s in Status}
@@ -92,4 +90,5 @@ class Manifest:
         self._last = now
         doc = {**self.info, "counts": self.counts(),
                "inputs": [e.to_json() for e in self.entries]}
-        write_json_atomic(self.path, doc)
+        write_json(self.path, doc, MANIFEST_JSON, overwrite=True, checked=self._written)
+        self._written = True

@@ -15,50 +15,66 @@ import json
 import math
 import shutil
 import struct
+import tempfile
+import time
 import zipfile
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from sss_canonical_ros.mosaic.accumulate import DEFAULT_MAX_GAP, Blend, MosaicAccumulator
-from sss_canonical_ros.mosaic.grid import MosaicError
+from sss_canonical_ros.batch.inputs import NPZ
+from sss_canonical_ros.batch.manifest import Entry, Status
+from sss_canonical_ros.mosaic.accumulate import Blend, MosaicAccumulator
+from sss_canonical_ros.mosaic.crs import Reprojection, choose_crs
+from sss_canonical_ros.mosaic.grid import MosaicError, RasterGrid
+from sss_canonical_ros.mosaic.options import MosaicOptions
 
-__all__ = ["MosaicOptions", "merge_parts", "mosaic_part", "npz_member", "read_crs"]
+__all__ = ["BatchMosaic", "batch_mosaic", "merge_parts", "mosaic_part", "npz_member",
+           "read_crs"]
 
 #: Pings placed per call of the accumulator.
 CHUNK = 1024
 _PART = "part.json"
 
 
-@dataclass(frozen=True)
-class MosaicOptions:
-    """What ``batch --mosaic`` was asked for (the options of ``sss-canonical mosaic``)."""
+@dataclass
+class BatchMosaic:
+    """What ``batch --mosaic`` made (the manifest's ``mosaic``): its status (``ok`` or
+    ``failed``) and one-line reason, the GeoTIFF, its pixel size (m), CRS and size, the inputs
+    placed and those left out (name -> why)."""
 
     output: str
     resolution: float
-    crs: str | None = None
-    blend: str = Blend.WEIGHTED.value
-    weight_scale: float | None = None
-    max_gap: float = DEFAULT_MAX_GAP
-    max_memory: float = 256.0
-    overwrite: bool = False
+    status: Status = Status.FAILED
+    reason: str = ""
+    crs: str = ""
+    inputs: list[str] = field(default_factory=list)
+    left_out: dict[str, str] = field(default_factory=dict)
+    width: int = 0
+    height: int = 0
+    bounds: list[float] = field(default_factory=list)
+    pixels_with_data: int = 0
+    seconds: float = 0.0
 
-    def check(self) -> None:
-        """A bad option: MosaicError with the reason, before anything runs."""
-        from sss_canonical_ros.mosaic.writer import parse_crs
+    @property
+    def ok(self) -> bool:
+        return self.status is Status.OK
 
-        if not (math.isfinite(self.resolution) and self.resolution > 0):
-            raise MosaicError(f"--resolution must be a positive number of metres, got "
-                              f"{self.resolution}")
-        if self.crs and parse_crs(self.crs) is None:
-            raise MosaicError(f"--crs {self.crs!r} is not a CRS pyproj knows")
-        out = Path(self.output)
-        if out.exists() and not self.overwrite:
-            raise MosaicError(f"{out} exists; refusing to overwrite it (use --overwrite)")
-        if not out.resolve().parent.is_dir():
-            raise MosaicError(f"cannot write {out}: folder {out.resolve().parent} does not "
-                              "exist")
+    def to_json(self) -> dict[str, object]:
+        d = asdict(self)
+        d["status"] = self.status.value
+        return d
+
+    def lines(self) -> list[str]:
+        """As the batch's summary prints it."""
+        if not self.ok:
+            return [f"failed  mosaic {self.output}: {self.reason}"]
+        return [f"mosaic  {self.output}: {self.width} x {self.height} px at "
+                f"{self.resolution:g} m, CRS {self.crs or '(none)'}, from {len(self.inputs)} "
+                "inputs", *(f"note    mosaic without {k}: {v}" for k, v in self.left_out.items())]
 
 
 def npz_member(path: Path, name: str) -> np.ndarray:
@@ -95,8 +111,6 @@ def read_crs(npz: Path) -> tuple[str, float]:
 def mosaic_part(npz: str, part: str, options: MosaicOptions, target_crs: str,
                 weight_scale: float) -> dict[str, object]:
     """Place one output's rows into ``part`` (a new folder); returns what it placed."""
-    from sss_canonical_ros.commands.mosaic import Reprojection
-
     path, folder = Path(npz), Path(part)
     folder.mkdir(parents=True)
     with np.load(path) as z:
@@ -136,8 +150,9 @@ def mosaic_part(npz: str, part: str, options: MosaicOptions, target_crs: str,
 
 
 def merge_parts(parts: list[str], options: MosaicOptions, target_crs: str,
-                inputs: list[str]) -> dict[str, object]:
-    """Merge the parts tile by tile into the GeoTIFF ``options.output``; returns its size."""
+                inputs: list[str]) -> tuple[RasterGrid, int]:
+    """Merge the parts tile by tile into the GeoTIFF ``options.output``; returns its grid and
+    the number of pixels with data."""
     from sss_canonical_ros.mosaic.writer import write_accumulated
 
     out = Path(options.output)
@@ -155,13 +170,93 @@ def merge_parts(parts: list[str], options: MosaicOptions, target_crs: str,
             for i, (ti, tj) in enumerate(keys):
                 acc.merge_tile((int(ti), int(tj)), a[i], b[i], bounds)
             del a, b
-        grid, filled = write_accumulated(out, acc, target_crs, overwrite=options.overwrite, tags={
+        return write_accumulated(out, acc, target_crs, overwrite=options.overwrite, tags={
             "SOFTWARE": "sss_canonical_ros batch --mosaic", "BLEND": options.blend,
             "INPUTS": ", ".join(inputs)})
-    return {"width": grid.width, "height": grid.height, "bounds": list(grid.bounds),
-            "pixels_with_data": filled}
 
 
-def remove_parts(folder: Path) -> None:
-    """The part folders of one mosaic (the batch's own temporary folder)."""
-    shutil.rmtree(folder, ignore_errors=True)
+#: ``wait(futures)``: until every future is done (a stop signal raises KeyboardInterrupt).
+Wait = Callable[[list[Any]], None]
+
+
+def _replayed(entries: Sequence[Entry], out: Path, result: BatchMosaic
+              ) -> list[tuple[str, Path, str, float]]:
+    """``(name, npz, CRS, swath reach)`` of the inputs done (``ok`` or ``skipped``); the
+    others are left out, with why."""
+    done = []
+    for e in entries:
+        if e.status not in (Status.OK, Status.SKIPPED):
+            result.left_out[e.name] = f"its replay failed ({e.reason})"
+            continue
+        npz = out / e.name / NPZ
+        try:
+            crs, reach = read_crs(npz)
+        except (OSError, KeyError, ValueError) as err:
+            result.left_out[e.name] = f"cannot read {npz}: {err}"
+            continue
+        done.append((e.name, npz, crs, reach))
+    return done
+
+
+def _one_line(err: BaseException, kind: bool = False) -> str:
+    text = f"{type(err).__name__}: {err}" if kind else str(err)
+    return " ".join(text.split())
+
+
+def _place_and_merge(client: Any, done: list[tuple[str, Path, str, float]], parts_dir: Path,
+                     options: MosaicOptions, result: BatchMosaic, wait: Wait) -> None:
+    """A part per input on the cluster, then one task merging them into the GeoTIFF."""
+    # The default weight scale as one accumulator over all inputs would take it: the first's.
+    scale = options.weight_scale or max(done[0][3] / 4.0, 1e-6)
+    futures = [client.submit(mosaic_part, str(npz), str(parts_dir / name), options, result.crs,
+                             scale, pure=False) for name, npz, _, _ in done]
+    wait(futures)
+    parts, names = [], []
+    for (name, _, _, _), fut in zip(done, futures, strict=True):
+        try:
+            info = fut.result()
+        except Exception as err:  # noqa: BLE001 - that input is left out, with the reason
+            result.left_out[name] = _one_line(err, kind=True)
+            continue
+        if not info["tiles"]:
+            result.left_out[name] = "no ping has a pose"
+            continue
+        parts.append(str(parts_dir / name))
+        names.append(name)
+    result.inputs = names
+    if not parts:
+        result.reason = "no canonical bin has a pose and a value: nothing to mosaic"
+        return
+    merge = client.submit(merge_parts, parts, options, result.crs, names, pure=False)
+    wait([merge])
+    try:
+        grid, result.pixels_with_data = merge.result()
+    except Exception as err:  # noqa: BLE001 - the mosaic fails alone, with the reason
+        result.reason = _one_line(err)
+        return
+    result.width, result.height, result.bounds = grid.width, grid.height, list(grid.bounds)
+    result.status = Status.OK
+
+
+def batch_mosaic(client: Any, entries: Sequence[Entry], out: Path, options: MosaicOptions,
+                 wait: Wait) -> BatchMosaic:
+    """The mosaic of every input of ``entries`` done, on ``client``'s cluster (module
+    docstring): never raises for a bad input or a failed task, the result says why."""
+    start = time.perf_counter()
+    result = BatchMosaic(str(Path(options.output).resolve()), options.resolution)
+    done = _replayed(entries, out, result)
+    try:
+        result.crs = choose_crs([(name, crs) for name, _, crs, _ in done], options.crs)
+    except MosaicError as e:
+        result.reason = str(e)
+        return result
+    if not done:
+        result.reason = "no input was replayed: nothing to mosaic"
+        return result
+    parts_dir = Path(tempfile.mkdtemp(prefix=".mosaic-parts-", dir=out))
+    try:
+        _place_and_merge(client, done, parts_dir, options, result, wait)
+    finally:
+        shutil.rmtree(parts_dir, ignore_errors=True)  # the batch's own temporary folder
+        result.seconds = round(time.perf_counter() - start, 3)
+    return result

@@ -9,20 +9,19 @@ import logging
 import os
 import shutil
 import signal
-import tempfile
 import threading
 import time
 import uuid
-from collections.abc import Callable, Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
-from sss_canonical_ros.batch.inputs import BatchInput, find_inputs, input_hash
+from sss_canonical_ros.batch.inputs import BatchInput, InputTask, find_inputs, input_hash
 from sss_canonical_ros.batch.manifest import MANIFEST, Entry, Manifest, Status
-from sss_canonical_ros.batch.mosaic import MosaicOptions
+from sss_canonical_ros.batch.mosaic import BatchMosaic, batch_mosaic
 from sss_canonical_ros.batch.tasks import (
     PARTIAL_MARK,
-    InputTask,
     OutputState,
     output_state,
     partial_folders,
@@ -30,6 +29,8 @@ from sss_canonical_ros.batch.tasks import (
 )
 from sss_canonical_ros.core.parameters import validate_parameters
 from sss_canonical_ros.errors import SssCanonicalError
+from sss_canonical_ros.io.survey import SurveySource
+from sss_canonical_ros.mosaic.options import MosaicOptions
 from sss_canonical_ros.replay.signals import StopSignals
 
 __all__ = ["BatchInterrupted", "BatchSummary", "Progress", "batch"]
@@ -50,14 +51,14 @@ class BatchSummary:
     workers: int = 0
     seconds: float = 0.0
     notes: list[str] = field(default_factory=list)
-    mosaic: dict[str, object] | None = None
+    mosaic: BatchMosaic | None = None
     """``batch --mosaic``: its status, reason, size, CRS and the inputs left out."""
 
     @property
     def ok(self) -> bool:
         """No input failed (skipped ones count as ok), nor the mosaic if one was asked for."""
         inputs = all(e.status in (Status.OK, Status.SKIPPED) for e in self.manifest.entries)
-        return inputs and (self.mosaic is None or self.mosaic.get("status") == "ok")
+        return inputs and (self.mosaic is None or self.mosaic.ok)
 
     def lines(self) -> list[str]:
         """The summary as printed: one line per failed input, then the totals."""
@@ -69,15 +70,8 @@ class BatchSummary:
         out = [f"failed  {e.reason if e.input in e.reason else f'{e.input}: {e.reason}'}"
                for e in entries if e.status is Status.FAILED]
         out += [f"note    {n}" for n in self.notes]
-        m = self.mosaic
-        if m is not None and m.get("status") == "ok":
-            out.append(f"mosaic  {m['output']}: {m['width']} x {m['height']} px at "
-                       f"{m['resolution']:g} m, CRS {m['crs'] or '(none)'}, from "
-                       f"{len(m['inputs'])} inputs")  # type: ignore[arg-type]
-            out += [f"note    mosaic without {k}: {v}" for k, v in
-                    m["left_out"].items()]  # type: ignore[attr-defined]
-        elif m is not None:
-            out.append(f"failed  mosaic {m['output']}: {m['reason']}")
+        if self.mosaic is not None:
+            out += self.mosaic.lines()
         out += [
             f"inputs  {len(entries)}: ok {c['ok']}, failed {c['failed']}, skipped {c['skipped']}",
             f"pings   read {read}, written {written} (inputs run now)",
@@ -139,8 +133,7 @@ def _ping_count(task: InputTask) -> int | None:
     from sss_canonical_ros.io.survey import Survey
 
     try:
-        with Survey(task.source, task.ping_topic, task.altitude_topic, task.params,
-                    xtf_pair=task.xtf_pair) as s:
+        with Survey(task.survey) as s:
             return s.ping_count
     except Exception:  # noqa: BLE001 - the task will fail with the reason
         return None
@@ -210,65 +203,177 @@ def _close(client: object, cluster: object) -> None:
             cluster.close(timeout=10)  # type: ignore[attr-defined]
 
 
-def _prepare(inputs: list[BatchInput], outdir: Path, given: Mapping[str, object],
-             ping_topic: str | None, altitude_topic: str | None, xtf_pair: int,
+def _entry(inp: BatchInput, outdir: Path, source: SurveySource, overwrite: bool) -> Entry:
+    """An input's manifest entry: pending (to run), skipped (done before) or failed (why)."""
+    entry = Entry(input=str(inp.path), name=inp.name)
+    if inp.missing:
+        entry.status, entry.reason = Status.FAILED, inp.missing
+        return entry
+    try:
+        entry.hash = input_hash(inp.path, source.params, source.reading)
+    except SssCanonicalError as e:
+        entry.status, entry.reason = Status.FAILED, str(e)
+        return entry
+    state, previous = output_state(outdir / inp.name, entry.hash)
+    if state is OutputState.DONE and previous is not None:
+        entry.status = Status.SKIPPED
+        entry.reason = "outputs complete for this input and these parameters"
+        entry.pings_read, entry.pings_written = previous.pings_read, previous.pings_written
+        entry.worker, entry.output = previous.worker, inp.name
+    elif state is OutputState.FOREIGN:
+        entry.status = Status.FAILED
+        entry.reason = f"{outdir / inp.name} exists and is not a batch output; " \
+                       "refusing to replace it"
+    elif state is OutputState.OTHER and not overwrite:
+        entry.status = Status.FAILED
+        entry.reason = (f"{outdir / inp.name} holds outputs of another input or other "
+                        "parameters; use --overwrite to replace them, or another -o")
+    return entry
+
+
+def _prepare(inputs: list[BatchInput], outdir: Path, source: SurveySource,
              overwrite: bool) -> tuple[list[Entry], list[InputTask | None]]:
     """An entry per input, and a task for those to run (None for the rest)."""
-    options = {"ping_topic": ping_topic, "altitude_topic": altitude_topic, "xtf_pair": xtf_pair}
     topic = f"sss-batch-progress-{uuid.uuid4().hex}"
-    entries: list[Entry] = []
-    tasks: list[InputTask | None] = []
-    for inp in inputs:
-        entry = Entry(input=str(inp.path), name=inp.name)
-        entries.append(entry)
-        tasks.append(None)
-        if inp.missing:
-            entry.status, entry.reason = Status.FAILED, inp.missing
-            continue
-        try:
-            entry.hash = input_hash(inp.path, given, options)
-        except SssCanonicalError as e:
-            entry.status, entry.reason = Status.FAILED, str(e)
-            continue
-        state, previous = output_state(outdir / inp.name, entry.hash)
-        if state is OutputState.DONE and previous is not None:
-            entry.status = Status.SKIPPED
-            entry.reason = "outputs complete for this input and these parameters"
-            entry.pings_read, entry.pings_written = previous.pings_read, previous.pings_written
-            entry.worker, entry.output = previous.worker, inp.name
-            continue
-        if state is OutputState.FOREIGN:
-            entry.status = Status.FAILED
-            entry.reason = f"{outdir / inp.name} exists and is not a batch output; " \
-                           "refusing to replace it"
-            continue
-        if state is OutputState.OTHER and not overwrite:
-            entry.status = Status.FAILED
-            entry.reason = (f"{outdir / inp.name} holds outputs of another input or other "
-                            "parameters; use --overwrite to replace them, or another -o")
-            continue
-        tasks[-1] = InputTask(str(inp.path), str(outdir), inp.name, entry.hash, dict(given),
-                              ping_topic, altitude_topic, xtf_pair, overwrite, topic)
+    entries = [_entry(inp, outdir, source, overwrite) for inp in inputs]
+    tasks: list[InputTask | None] = [
+        InputTask(source.for_input(inp.path), str(outdir), inp.name, e.hash, overwrite,
+                  topic) if e.status is Status.PENDING else None
+        for inp, e in zip(inputs, entries, strict=True)]
     return entries, tasks
 
 
+def _settle(entry: Entry, out: Path) -> None:
+    """An input whose result never reached the batch (Ctrl-C): its output folder says."""
+    state, marker = output_state(out / entry.name, entry.hash)
+    if state is OutputState.DONE and marker is not None:
+        entry.status, entry.worker, entry.output = Status.OK, marker.worker, entry.name
+        entry.pings_read, entry.pings_written = marker.pings_read, marker.pings_written
+        entry.seconds = round(marker.seconds, 3)
+    else:
+        entry.status, entry.reason = Status.FAILED, "interrupted before it finished"
+
+
+class _Run:
+    """The tasks of one batch on a cluster: submitted, their results put into the manifest as
+    they finish, then the mosaic; a stop signal (SIGINT, SIGTERM, SIGHUP: noted, acted on
+    between results) cancels them, and the manifest is written whatever happens."""
+
+    def __init__(self, todo: list[tuple[Entry, InputTask]], summary: BatchSummary, out: Path,
+                 progress: Progress | None) -> None:
+        self.todo, self.summary, self.out, self.progress = todo, summary, out, progress
+        self.manifest = summary.manifest
+        self.tasks = [t for _, t in todo]
+        self.pings = _Pings(self.tasks)
+        self.futures: list[Any] = []
+        self.counting = threading.Event()  # set: the counting thread stops
+        self.signals = StopSignals()
+
+    def run(self, client: Any, cluster: Any, on_start: Callable[[BatchSummary], None] | None,
+            mosaic: MosaicOptions | None) -> None:
+        """Every task, then the mosaic; BatchInterrupted on a stop signal."""
+        interrupted = False
+        with self.signals:
+            try:
+                self._started(client, on_start)
+                self._gather(client)
+                if mosaic is not None:
+                    self.manifest.write()
+                    self.summary.mosaic = batch_mosaic(client, self.manifest.entries, self.out,
+                                                       mosaic, self._wait)
+                    self.manifest.info["mosaic"] = self.summary.mosaic.to_json()
+            except KeyboardInterrupt:
+                interrupted = True
+            finally:
+                self._end(client, cluster, interrupted)
+        if interrupted:
+            raise BatchInterrupted(self.summary, self.signals.signum or signal.SIGINT)
+
+    def _started(self, client: Any, on_start: Callable[[BatchSummary], None] | None) -> None:
+        summary = self.summary
+        summary.scheduler = str(client.scheduler.address)
+        summary.dashboard = str(client.dashboard_link or "")
+        summary.workers = len(client.scheduler_info(n_workers=-1)["workers"])
+        self.manifest.info.update(scheduler=summary.scheduler, dashboard=summary.dashboard,
+                                  workers=summary.workers)
+        if on_start is not None:
+            on_start(summary)
+        if self.progress is not None and self.tasks:
+            client.subscribe_topic(self.tasks[0].progress_topic, self.pings.on_event)
+            threading.Thread(target=self.pings.count, args=(self.counting,),
+                             daemon=True).start()
+
+    def _gather(self, client: Any) -> None:
+        """Submit every task; settle each entry as its result comes."""
+        from distributed import as_completed
+
+        by_key = {}
+        for entry, task in self.todo:
+            # pure=False: a rerun after a change on disk must run, whatever Dask remembers.
+            fut = client.submit(run_input, task, key=f"batch-{task.name}-{task.hash[:12]}",
+                                pure=False)
+            by_key[fut.key] = entry
+            self.futures.append(fut)
+        files_total = len(self.manifest.entries)
+        files_done = files_total - len(self.todo)
+        finished = as_completed(self.futures)
+        while not finished.is_empty():
+            if self.signals.signum is not None:
+                raise KeyboardInterrupt
+            ready = finished.next_batch(block=False)
+            for fut in ready:
+                entry = by_key[fut.key]
+                _settle_result(entry, fut)
+                self.pings.done[entry.name] = entry.pings_read
+                files_done += 1
+            if ready:
+                self.manifest.write(force=False)
+            if self.progress is not None:
+                self.progress(files_done, files_total, *self.pings.totals())
+            if not ready:
+                time.sleep(0.1)
+
+    def _wait(self, futures: list[Any]) -> None:
+        """Until every future is done; a stop signal raises KeyboardInterrupt."""
+        while not all(f.done() for f in futures):
+            if self.signals.signum is not None:
+                raise KeyboardInterrupt
+            time.sleep(0.1)
+
+    def _end(self, client: Any, cluster: Any, interrupted: bool) -> None:
+        """Cluster closed, every entry settled, the partial folders gone, the manifest written."""
+        self.counting.set()
+        with _sigint_ignored():  # a second Ctrl-C must not leave a half-written manifest
+            if interrupted:
+                with contextlib.suppress(Exception):
+                    client.cancel(self.futures)
+            _close(client, cluster)
+            for entry, _ in self.todo:
+                if entry.status is Status.PENDING:
+                    _settle(entry, self.out)
+            if not interrupted or cluster is not None:
+                # No task of this batch runs any more (a remote one cancelled may still run,
+                # so after Ctrl-C only local workers' partial folders are known to be no one's).
+                _remove_partials(self.out, [t.name for t in self.tasks])
+            self.manifest.info["interrupted"] = interrupted
+            self.manifest.write()
+
+
 def batch(
-    inputs: Iterable[str | Path],
+    source: SurveySource,
     outdir: str | Path,
     *,
-    params: Mapping[str, object] | None = None,
-    ping_topic: str | None = None,
-    altitude_topic: str | None = None,
     scheduler: str | None = None,
     workers: int | None = None,
     overwrite: bool = False,
-    xtf_pair: int = 0,
     progress: Progress | None = None,
     dashboard: str = "127.0.0.1:0",
     on_start: Callable[[BatchSummary], None] | None = None,
     mosaic: MosaicOptions | None = None,
 ) -> BatchSummary:
-    """Replay every input into ``outdir/<name>/`` on a Dask cluster; returns the summary.
+    """Replay every input of ``source`` (its paths: surveys, or folders searched for them; its
+    parameters, topics and XTF pair for all) into ``outdir/<name>/`` on a Dask cluster;
+    returns the summary.
 
     Without ``scheduler`` an embedded LocalCluster of ``workers`` processes (default: one
     per core, one thread each) runs the tasks; with it, the cluster at that address does
@@ -286,23 +391,17 @@ def batch(
         mosaic.check()
     if workers is not None and workers < 1:
         raise SssCanonicalError(f"--workers must be >= 1, got {workers}")
-    given = dict(params or {})
-    validate_parameters(given)  # a bad parameter: one line, before any cluster starts
-    out = Path(outdir)
-    if out.exists() and not out.is_dir():
-        raise SssCanonicalError(f"{out} exists and is not a folder")
-    out.mkdir(parents=True, exist_ok=True)
-    out = out.resolve()
+    validate_parameters(dict(source.params))  # a bad parameter: one line, before any cluster
+    out = _outdir(outdir)
     start = time.perf_counter()
-    found = find_inputs(inputs, out)
+    found = find_inputs(source.paths, out)
     if not found:
         raise SssCanonicalError("no input given")
     with _outdir_lock(out):
-        entries, tasks = _prepare(found, out, given, ping_topic, altitude_topic, xtf_pair,
-                                  overwrite)
-        manifest = Manifest(out / MANIFEST, entries,
-                            info={"outdir": str(out), "params": given,
-                                  "ping_topic": ping_topic, "altitude_topic": altitude_topic})
+        entries, tasks = _prepare(found, out, source, overwrite)
+        manifest = Manifest(out / MANIFEST, entries, info={
+            "outdir": str(out), "params": dict(source.params), "ping_topic": source.ping_topic,
+            "altitude_topic": source.altitude_topic})
         summary = BatchSummary(manifest)
         # Left by a killed worker or an interrupted batch: no task of this OUTDIR runs now.
         _remove_partials(out, [i.name for i in found])
@@ -313,184 +412,21 @@ def batch(
             summary.seconds = time.perf_counter() - start
             manifest.write()
             return summary
-        _run(todo, summary, scheduler, workers, progress, dashboard, on_start, mosaic, out)
+        client, cluster = _start_cluster(scheduler, workers, dashboard)
+        _Run(todo, summary, out, progress).run(client, cluster, on_start, mosaic)
         summary.seconds = time.perf_counter() - start
         manifest.info["seconds"] = round(summary.seconds, 3)
         manifest.write()
     return summary
 
 
-def _settle(entry: Entry, out: Path) -> None:
-    """An input whose result never reached the batch (Ctrl-C): its output folder says."""
-    state, marker = output_state(out / entry.name, entry.hash)
-    if state is OutputState.DONE and marker is not None:
-        entry.status, entry.worker, entry.output = Status.OK, marker.worker, entry.name
-        entry.pings_read, entry.pings_written = marker.pings_read, marker.pings_written
-        entry.seconds = round(marker.seconds, 3)
-    else:
-        entry.status, entry.reason = Status.FAILED, "interrupted before it finished"
-
-
-def _run(todo: list[tuple[Entry, InputTask]], summary: BatchSummary, scheduler: str | None,
-         workers: int | None, progress: Progress | None, dashboard: str,
-         on_start: Callable[[BatchSummary], None] | None, mosaic: MosaicOptions | None,
-         out: Path) -> None:
-    from distributed import as_completed
-
-    manifest = summary.manifest
-    tasks = [t for _, t in todo]
-    pings = _Pings(tasks)
-    files_total = len(manifest.entries)
-    files_done = files_total - len(todo)
-    client, cluster = _start_cluster(scheduler, workers, dashboard)
-    interrupted = False
-    futures: list = []
-    stop = threading.Event()
-    signals = StopSignals()  # SIGINT, SIGTERM, SIGHUP: noted, acted on between results
-    try:
-        signals.__enter__()
-        summary.scheduler = str(client.scheduler.address)
-        summary.dashboard = str(client.dashboard_link or "")
-        summary.workers = len(client.scheduler_info(n_workers=-1)["workers"])
-        manifest.info.update(scheduler=summary.scheduler, dashboard=summary.dashboard,
-                             workers=summary.workers)
-        if on_start is not None:
-            on_start(summary)
-        if progress is not None and tasks:
-            client.subscribe_topic(tasks[0].progress_topic, pings.on_event)
-            threading.Thread(target=pings.count, args=(stop,), daemon=True).start()
-        by_key = {}
-        for entry, task in todo:
-            # pure=False: a rerun after a change on disk must run, whatever Dask remembers.
-            fut = client.submit(run_input, task, key=f"batch-{task.name}-{task.hash[:12]}",
-                                pure=False)
-            by_key[fut.key] = entry
-            futures.append(fut)
-        finished = as_completed(futures)
-        while not finished.is_empty():
-            if signals.signum is not None:
-                raise KeyboardInterrupt
-            ready = finished.next_batch(block=False)
-            for fut in ready:
-                entry = by_key[fut.key]
-                _settle_result(entry, fut)
-                pings.done[entry.name] = entry.pings_read
-                files_done += 1
-            if ready:
-                manifest.write(force=False)
-            if progress is not None:
-                progress(files_done, files_total, *pings.totals())
-            if not ready:
-                time.sleep(0.1)
-        if mosaic is not None:
-            manifest.write()
-            summary.mosaic = _mosaic(client, manifest, mosaic, out, signals)
-            manifest.info["mosaic"] = summary.mosaic
-    except KeyboardInterrupt:
-        interrupted = True
-    finally:
-        stop.set()
-        with _sigint_ignored():  # a second Ctrl-C must not leave a half-written manifest
-            if interrupted:
-                with contextlib.suppress(Exception):
-                    client.cancel(futures)
-            _close(client, cluster)
-            for entry, _ in todo:
-                if entry.status is Status.PENDING:
-                    _settle(entry, out)
-            if not interrupted or cluster is not None:
-                # No task of this batch runs any more (a remote one cancelled may still run,
-                # so after Ctrl-C only local workers' partial folders are known to be no one's).
-                _remove_partials(out, [t.name for t in tasks])
-            manifest.info["interrupted"] = interrupted
-            manifest.write()
-        signals.__exit__(None, None, None)
-    if interrupted:
-        raise BatchInterrupted(summary, signals.signum or signal.SIGINT)
-
-
-def _wait(futures: list, signals: StopSignals) -> None:
-    """Until every future is done; a stop signal raises KeyboardInterrupt."""
-    while not all(f.done() for f in futures):
-        if signals.signum is not None:
-            raise KeyboardInterrupt
-        time.sleep(0.1)
-
-
-def _mosaic(client: object, manifest: Manifest, options: MosaicOptions, out: Path,
-            signals: StopSignals) -> dict[str, object]:
-    """The mosaic of every input done: a part per input on the cluster, then their merge."""
-    from sss_canonical_ros.batch.mosaic import merge_parts, mosaic_part, read_crs
-    from sss_canonical_ros.batch.tasks import NPZ
-
-    start = time.perf_counter()
-    result: dict[str, object] = {"output": str(Path(options.output).resolve()),
-                                 "resolution": options.resolution, "status": "failed",
-                                 "reason": "", "crs": "", "inputs": [], "left_out": {}}
-    left_out: dict[str, str] = {}
-    done: list[tuple[str, Path, str, float]] = []
-    for e in manifest.entries:
-        if e.status not in (Status.OK, Status.SKIPPED):
-            left_out[e.name] = f"its replay failed ({e.reason})"
-            continue
-        npz = out / e.name / NPZ
-        try:
-            crs, reach = read_crs(npz)
-        except (OSError, KeyError, ValueError) as err:
-            left_out[e.name] = f"cannot read {npz}: {err}"
-            continue
-        done.append((e.name, npz, crs, reach))
-    result["left_out"] = left_out
-    distinct = sorted({crs for _, _, crs, _ in done if crs})
-    if options.crs:
-        target = options.crs
-    elif len(distinct) > 1:
-        which = "; ".join(f"{n}: {c or '(none)'}" for n, _, c, _ in done)
-        result["reason"] = (f"the inputs are in different CRSs ({which}); say which to mosaic "
-                            "in with --crs")
-        return result
-    else:
-        target = distinct[0] if distinct else ""
-    result["crs"] = target
-    if not done:
-        result["reason"] = "no input was replayed: nothing to mosaic"
-        return result
-    # The default weight scale as one accumulator over all inputs would take it: the first's.
-    scale = options.weight_scale or max(done[0][3] / 4.0, 1e-6)
-    parts_dir = Path(tempfile.mkdtemp(prefix=".mosaic-parts-", dir=out))
-    try:
-        futures = [client.submit(mosaic_part, str(npz), str(parts_dir / name), options,  # type: ignore[attr-defined]
-                                 target, scale, pure=False) for name, npz, _, _ in done]
-        _wait(futures, signals)
-        parts, names = [], []
-        for (name, _, _, _), fut in zip(done, futures, strict=True):
-            try:
-                info = fut.result()
-            except Exception as err:  # noqa: BLE001 - that input is left out, with the reason
-                left_out[name] = " ".join(f"{type(err).__name__}: {err}".split())
-                continue
-            if not info["tiles"]:
-                left_out[name] = "no ping has a pose"
-                continue
-            parts.append(str(parts_dir / name))
-            names.append(name)
-        result["inputs"] = names
-        if not parts:
-            result["reason"] = "no canonical bin has a pose and a value: nothing to mosaic"
-            return result
-        merge = client.submit(merge_parts, parts, options, target, names,  # type: ignore[attr-defined]
-                              pure=False)
-        _wait([merge], signals)
-        try:
-            result.update(merge.result())
-        except Exception as err:  # noqa: BLE001 - the mosaic fails alone, with the reason
-            result["reason"] = " ".join(str(err).split())
-            return result
-        result["status"] = "ok"
-    finally:
-        shutil.rmtree(parts_dir, ignore_errors=True)  # the batch's own temporary folder
-        result["seconds"] = round(time.perf_counter() - start, 3)
-    return result
+def _outdir(outdir: str | Path) -> Path:
+    """OUTDIR, made if needed (absolute); SssCanonicalError when it is a file."""
+    out = Path(outdir)
+    if out.exists() and not out.is_dir():
+        raise SssCanonicalError(f"{out} exists and is not a folder")
+    out.mkdir(parents=True, exist_ok=True)
+    return out.resolve()
 
 
 def _settle_result(entry: Entry, fut: object) -> None:

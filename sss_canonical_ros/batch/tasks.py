@@ -12,32 +12,28 @@ import json
 import shutil
 import tempfile
 import time
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from collections.abc import Callable
 from enum import Enum
 from pathlib import Path
 
-from sss_canonical_ros.batch.manifest import Entry, Status, write_json_atomic
+from sss_canonical_ros.batch.child import replay_in_child
+from sss_canonical_ros.batch.inputs import BAG, NPZ, InputTask
+from sss_canonical_ros.batch.manifest import Entry, Status, write_json
+from sss_canonical_ros.files import FileFormat, FileKind
 from sss_canonical_ros.io.bags import INCOMPLETE_MARKER
 
 __all__ = [
-    "BAG",
     "DONE",
-    "NPZ",
     "PARTIAL_MARK",
-    "InputTask",
     "OutputState",
     "output_state",
     "partial_folders",
     "run_input",
 ]
 
-BAG = "canonical"
-"""``OUTDIR/<name>/canonical/``: the canonical rosbag2 folder, as ``replay -o`` writes it."""
-NPZ = "canonical.npz"
-"""``OUTDIR/<name>/canonical.npz``, as ``replay --npz`` writes it."""
 DONE = "batch.json"
 """The completion marker, written last: the input's manifest entry."""
+_DONE_JSON = FileFormat(FileKind.JSON, ("input", "name", "status", "hash"), "batch marker")
 PARTIAL_MARK = ".sss-batch-partial"
 """Written first into a partial folder: only folders holding it are ever removed."""
 
@@ -50,23 +46,6 @@ class OutputState(str, Enum):
     OTHER = "other"      # complete, for another input or other parameters
     FAILED = "failed"    # a batch's output of a failed run: redone
     FOREIGN = "foreign"  # not a batch's output: never touched
-
-
-@dataclass(frozen=True)
-class InputTask:
-    """What a worker needs to run one input (pickled to the worker)."""
-
-    source: str
-    outdir: str
-    name: str
-    hash: str
-    params: Mapping[str, object] = field(default_factory=dict)
-    ping_topic: str | None = None
-    altitude_topic: str | None = None
-    xtf_pair: int = 0
-    overwrite: bool = False
-    progress_topic: str = ""
-    """Dask event topic for the pings read so far (empty: none)."""
 
 
 def _marker(folder: Path) -> Entry | None:
@@ -145,8 +124,6 @@ def run_input(task: InputTask) -> dict[str, object]:
     """Replay ``task.source`` into ``OUTDIR/<name>/`` (bag and npz) in a process of its own
     (batch/child.py says why); returns its manifest entry (as JSON). Never raises for a bad
     input: the entry says ``failed`` and why."""
-    from sss_canonical_ros.batch.child import replay_in_child  # which imports this module
-
     start = time.perf_counter()
     outdir = Path(task.outdir)
     worker = _this_worker()
@@ -164,7 +141,7 @@ def run_input(task: InputTask) -> dict[str, object]:
         shutil.rmtree(partial, ignore_errors=True)
         return entry.to_json()
     entry.output = task.name
-    write_json_atomic(partial / DONE, {**entry.to_json(), "summary": result.lines})
+    write_json(partial / DONE, {**entry.to_json(), "summary": result.lines}, _DONE_JSON)
     why = _place(partial, outdir / task.name, task.overwrite)
     if why:
         shutil.rmtree(partial, ignore_errors=True)

@@ -10,12 +10,17 @@ import sys
 from pathlib import Path
 
 from sss_canonical_ros.batch import BatchInterrupted, BatchSummary, batch
-from sss_canonical_ros.batch.mosaic import MosaicOptions
-from sss_canonical_ros.commands.options import EXIT_BAD_INPUT, EXIT_OK, add_survey_options
+from sss_canonical_ros.commands.options import (
+    EXIT_BAD_INPUT,
+    EXIT_OK,
+    add_mosaic_options,
+    add_survey_options,
+    mosaic_options_from,
+    survey_source_from,
+)
 from sss_canonical_ros.commands.progress import Bar, ProgressMode, progress_bar, progress_mode
 from sss_canonical_ros.errors import SssCanonicalError
-from sss_canonical_ros.io.parameter_file import resolve_parameters
-from sss_canonical_ros.mosaic.accumulate import DEFAULT_MAX_GAP, Blend
+from sss_canonical_ros.mosaic.options import MosaicOptions
 
 __all__ = ["add_arguments", "run"]
 
@@ -44,22 +49,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_survey_options(parser)
     parser.add_argument("--overwrite", action="store_true",
                         help="replace a batch's earlier outputs made with other parameters "
-                        "(and an existing --mosaic GeoTIFF)")
+                        "(and an existing --mosaic GeoTIFF this package wrote)")
     m = parser.add_argument_group("mosaic of the whole batch (as sss-canonical mosaic)")
     m.add_argument("--mosaic", metavar="MOSAIC.tif", type=Path,
                    help="also build the GeoTIFF mosaic of every input done, on the cluster")
-    m.add_argument("--resolution", metavar="M", type=float, help="mosaic pixel size, m")
-    m.add_argument("--crs", metavar="CRS",
-                   help="the CRS to mosaic in; needed when the inputs' CRSs differ")
-    m.add_argument("--blend", choices=[b.value for b in Blend], default=Blend.WEIGHTED.value,
-                   help="weighted (default) or nearest, as in sss-canonical mosaic")
-    m.add_argument("--weight-scale", metavar="M", type=float,
-                   help="s of the weight s/(s+|offset|), m (default: a quarter of the swath "
-                   "half-width)")
-    m.add_argument("--max-gap", metavar="M", type=float, default=DEFAULT_MAX_GAP,
-                   help=f"pings farther apart are not joined (default {DEFAULT_MAX_GAP:g})")
-    m.add_argument("--max-memory", metavar="MB", type=float, default=256.0,
-                   help="memory for raster tiles per task; the rest is spooled (default 256)")
+    add_mosaic_options(m, resolution_required=False)
 
 
 def _started(summary: BatchSummary) -> None:
@@ -107,20 +101,18 @@ def _mosaic_options(args: argparse.Namespace) -> MosaicOptions | None:
         return None
     if args.resolution is None:
         raise SssCanonicalError("--mosaic needs --resolution M (the pixel size, m)")
-    return MosaicOptions(str(args.mosaic), args.resolution, args.crs, args.blend,
-                         args.weight_scale, args.max_gap, args.max_memory, args.overwrite)
+    return mosaic_options_from(args, args.mosaic)
 
 
 def run(args: argparse.Namespace) -> int:
     """``sss-canonical batch``; returns the exit code (a bad parameter raises)."""
-    given = resolve_parameters(args.params, args.param)
+    source = survey_source_from(args)
     mosaic = _mosaic_options(args)
     bars = _Bars(args)
     try:
         summary = batch(
-            args.inputs, args.output, params=given, ping_topic=args.ping_topic,
-            altitude_topic=args.altitude_topic, scheduler=args.scheduler,
-            workers=args.workers, overwrite=args.overwrite, xtf_pair=args.xtf_pair,
+            source, args.output, scheduler=args.scheduler, workers=args.workers,
+            overwrite=args.overwrite,
             progress=None if progress_mode(args) is ProgressMode.NEVER else bars,
             dashboard=args.dashboard,
             on_start=None if args.quiet else _started, mosaic=mosaic,

@@ -19,9 +19,9 @@ import sys
 from pathlib import Path
 
 from sss_canonical_ros.commands.progress import progress_bar
-from sss_canonical_ros.core.config import LAMBERTIAN_LAWS
 from sss_canonical_ros.errors import EvaluationError
 from sss_canonical_ros.evaluation.descriptors import opencv_available
+from sss_canonical_ros.evaluation.pairs import method_folders
 from sss_canonical_ros.evaluation.protocol import (
     CLIP_CANONICAL,
     CLIP_RAW,
@@ -29,15 +29,15 @@ from sss_canonical_ros.evaluation.protocol import (
     Protocol,
 )
 from sss_canonical_ros.evaluation.report import (
+    EVALUATION_JSON,
     Evaluation,
     EvaluationOptions,
     evaluate_folder,
     format_tables,
 )
+from sss_canonical_ros.files import check_output, write_whole
 
-__all__ = ["add_arguments", "method_folders", "run"]
-
-_ORDER = ("raw", *LAMBERTIAN_LAWS)
+__all__ = ["add_arguments", "run"]
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -47,7 +47,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--baseline", metavar="RAW_DIR",
                         help="pairs to compare with, matched by file name (default: DIR/raw)")
     parser.add_argument("--json", metavar="FILE", help="write the scores as JSON (new file)")
-    parser.add_argument("--overwrite", action="store_true", help="replace an existing --json file")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace an existing --json file this package wrote")
     parser.add_argument("--no-descriptors", action="store_true", help="skip SIFT and ORB")
     parser.add_argument("--protocol", choices=[p.value for p in Protocol],
                         default=Protocol.PAPER.value,
@@ -65,21 +66,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              f"(default {CLIP_RAW:g})")
 
 
-def method_folders(folder: Path) -> list[tuple[str, Path]]:
-    """``(name, folder)`` of each method sub-folder holding pairs, raw first then the laws."""
-    subs = [p for p in folder.iterdir() if p.is_dir() and any(p.glob("*.npz"))]
-    rank = {name: i for i, name in enumerate(_ORDER)}
-    subs.sort(key=lambda p: (rank.get(p.name, len(rank)), p.name))
-    return [(p.name, p) for p in subs]
-
-
 def run(args: argparse.Namespace) -> int:
     folder = Path(args.folder)
     if not folder.is_dir():
         raise EvaluationError(f"{folder} is not a folder")
     json_path = Path(args.json) if args.json else None
-    if json_path is not None and json_path.exists() and not args.overwrite:
-        raise EvaluationError(f"{json_path} exists; refusing to overwrite it (use --overwrite)")
+    if json_path is not None:  # before the pairs are scored
+        check_output(json_path, args.overwrite, EVALUATION_JSON, EvaluationError)
     options = EvaluationOptions(Protocol(args.protocol), HistogramPixels(args.histogram),
                                 args.clip_canonical, args.clip_raw)
     descriptors = not args.no_descriptors and opencv_available()
@@ -126,5 +119,7 @@ def run(args: argparse.Namespace) -> int:
                 name: ev.to_dict(base_ev if base_ev is not None and ev is not base_ev else None)
                 for name, ev in scored
             }}
-        json_path.write_text(json.dumps(doc, indent=1) + "\n")
+        text = json.dumps(doc, indent=1) + "\n"
+        write_whole(json_path, lambda f: f.write(text), EVALUATION_JSON, args.overwrite,
+                    text=True, error=EvaluationError)
     return 0

@@ -5,29 +5,26 @@
 waterfalls of INPUT (a rosbag2 folder, ``.mcap`` or ``.xtf``, read like ``replay`` reads it).
 ``--pairs DIR`` (a folder of method folders, as ``simulate`` writes under ``pairs/``, or one
 folder of pairs) writes ``OUT/pair_<name>.png`` for ``--pair NAME`` (default: the first name).
+The pictures are drawn by :mod:`sss_canonical_ros.evaluation.figures`.
 """
 
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable
 from pathlib import Path
 
-import numpy as np
-
-from sss_canonical_ros.commands.options import add_survey_options
+from sss_canonical_ros.commands.options import add_survey_options, survey_source_from
 from sss_canonical_ros.commands.progress import progress_bar
 from sss_canonical_ros.core.config import LAMBERTIAN_LAWS
-from sss_canonical_ros.core.parameters import config_from_parameters, validate_parameters
 from sss_canonical_ros.errors import EvaluationError
 from sss_canonical_ros.render.plots import save_figure
 
-__all__ = ["add_arguments", "read_rows", "run"]
+__all__ = ["add_arguments", "run"]
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``figures``."""
-    parser.add_argument("input", nargs="?", metavar="INPUT",
+    parser.add_argument("input", nargs="?", metavar="INPUT", type=Path,
                         help="rosbag2 folder, .mcap or .xtf for Fig. 5")
     parser.add_argument("-o", "--output", required=True, metavar="OUT", help="folder for PNGs")
     add_survey_options(parser)
@@ -41,86 +38,31 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--methods", metavar="M1,M2",
                         help="method folders to draw, comma-separated (default: all)")
     parser.add_argument("--scale", type=int, default=1, help="pair picture zoom (%(default)s)")
-    parser.add_argument("--overwrite", action="store_true", help="replace existing PNGs")
-
-
-def read_rows(path: str | Path, params: dict, ping_topic: str | None = None,
-              altitude_topic: str | None = None, first: int = 0, count: int = 2000,
-              progress: Callable[[int, int | None], None] | None = None):
-    """``(rows (N, 2n), altitudes (N,), slant_resolution or None)`` of the pings with an
-    altitude, through the replayer's reader (same altitude association as the node)."""
-    from sss_canonical_ros.io.survey import read_survey
-
-    rows: list[np.ndarray] = []
-    alts: list[float] = []
-    dr: float | None = None
-    seen = 0
-    for ping in read_survey(path, ping_topic, altitude_topic, params, progress=progress):
-        if not ping.ok:
-            continue
-        seen += 1
-        if seen <= first:
-            continue
-        if rows and ping.row.shape != rows[0].shape:
-            continue  # a change of sample count mid-survey: draw the first layout only
-        rows.append(ping.row)
-        alts.append(ping.altitude)
-        if dr is None and ping.slant_resolution_from != "default":
-            dr = ping.slant_resolution
-        if len(rows) >= count:
-            break
-    if not rows:
-        raise EvaluationError(f"{path}: no ping with an altitude to draw")
-    return np.stack(rows), np.asarray(alts, dtype=np.float64), dr
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace existing PNGs this package wrote")
 
 
 def _fig5(args: argparse.Namespace, out: Path) -> Path:
-    from sss_canonical_ros.evaluation.figures import stage_figure
-    from sss_canonical_ros.io.parameter_file import resolve_parameters
+    from sss_canonical_ros.evaluation.figures import survey_stage_figure
 
-    given = resolve_parameters(args.params, args.param)
+    source = survey_source_from(args)
     with progress_bar(args, "figures") as bar:
-        rows, alts, dr = read_rows(args.input, given, args.ping_topic, args.altitude_topic,
-                                   args.first_ping, args.max_pings, progress=bar.reach)
-    if "slant_resolution" not in given:
-        if dr is None:
-            raise EvaluationError(
-                f"{args.input}: the pings do not say their slant resolution; give "
-                f"--params FILE.yaml or -p slant_resolution:=METRES"
-            )
-        given["slant_resolution"] = dr
-    if args.law:
-        given["lambertian_law"] = args.law
-    config = config_from_parameters(validate_parameters(given))
-    name = Path(args.input).name.split(".")[0] or "survey"
-    figure = stage_figure(rows, alts, config, first_ping=args.first_ping,
-                          title=f"{Path(args.input).name}: the stages of the canonical transform")
+        figure = survey_stage_figure(source, args.law, args.first_ping, args.max_pings,
+                                     progress=bar.reach)
+    name = source.path.name.split(".")[0] or "survey"
     return save_figure(figure, out / f"fig5_{name}.png", overwrite=args.overwrite)
 
 
 def _pairs(args: argparse.Namespace, out: Path) -> Path:
-    from sss_canonical_ros.commands.evaluate import method_folders
-    from sss_canonical_ros.evaluation.figures import pair_figure
-    from sss_canonical_ros.evaluation.pairs import load_pair
+    from sss_canonical_ros.evaluation.figures import folder_pair_figure
 
-    folder = Path(args.pairs)
-    if not folder.is_dir():
-        raise EvaluationError(f"{folder} is not a folder of patch pairs")
-    methods = [(folder.name, folder)] if any(folder.glob("*.npz")) else method_folders(folder)
-    if args.methods:
-        wanted = args.methods.split(",")
-        methods = [(m, p) for m, p in methods if m in wanted]
-    if not methods:
-        raise EvaluationError(f"{folder} holds no .npz patch pairs (of the methods asked)")
-    name = args.pair or sorted(methods[0][1].glob("*.npz"))[0].stem
-    chosen = [(m, p / f"{name}.npz") for m, p in methods if (p / f"{name}.npz").is_file()]
-    if not chosen:
-        raise EvaluationError(f"no pair named {name} in {folder}")
-    figure = pair_figure([(m, load_pair(f)) for m, f in chosen], scale=args.scale)
+    methods = args.methods.split(",") if args.methods else None
+    figure, name = folder_pair_figure(args.pairs, args.pair, methods, args.scale)
     return save_figure(figure, out / f"pair_{name}.png", overwrite=args.overwrite)
 
 
 def run(args: argparse.Namespace) -> int:
+    """``sss-canonical figures``; returns the exit code."""
     if args.input is None and args.pairs is None:
         raise EvaluationError("nothing to draw: give INPUT (for Fig. 5) and/or --pairs DIR")
     out = Path(args.output)

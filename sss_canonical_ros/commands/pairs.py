@@ -1,15 +1,17 @@
 """``sss-canonical pairs INPUT... -o DIR [--size 20] [--raw DIR_RAW]``: loop-closure patch pairs.
 
-Every input is one survey line with poses, read with ``replay``'s parameters through its
-pipeline (``replay.stream``). Where two lines see the same seafloor (their footprints from the
-poses), co-registered canonical patch pairs of ``--size`` m are cut with the keypoint
-correspondences the poses imply (``mosaic.pairs``), in the format ``evaluate`` reads plus
-``transform1``, ``transform2``, ``line1``, ``line2`` (docs/spec.md section 6.2). ``--raw`` also
-writes the raw slant-range patches of the same places under the same names, so that
-``sss-canonical evaluate DIR --baseline DIR_RAW`` compares them as the paper did.
+The command line of :func:`sss_canonical_ros.mosaic.pairs.survey_pairs`: every input is one
+survey line with poses, read with ``replay``'s parameters through its pipeline. Where two lines
+see the same seafloor (their footprints from the poses), co-registered canonical patch pairs of
+``--size`` m are cut with the keypoint correspondences the poses imply, in the format
+``evaluate`` reads plus ``transform1``, ``transform2``, ``line1``, ``line2`` (docs/spec.md
+section 6.2). ``--raw`` also writes the raw slant-range patches of the same places under the
+same names, so that ``sss-canonical evaluate DIR --baseline DIR_RAW`` compares them as the
+paper did.
 
 Bad input, one line and exit 1: fewer than two inputs, an input without a pose, lines that do
-not overlap (no pair), an existing pair file (without ``--overwrite``).
+not overlap (no pair), an existing pair file (without ``--overwrite``, or one that is not a
+pair file).
 """
 
 from __future__ import annotations
@@ -17,12 +19,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from sss_canonical_ros.commands.options import add_survey_options
+from sss_canonical_ros.commands.options import add_survey_options, survey_source_from
 from sss_canonical_ros.commands.progress import progress_bar
-from sss_canonical_ros.io.parameter_file import resolve_parameters
-from sss_canonical_ros.mosaic.grid import MosaicError
-from sss_canonical_ros.mosaic.pairs import line_from_batches, write_pairs
-from sss_canonical_ros.replay.stream import StreamCounts, canonical_batches
+from sss_canonical_ros.mosaic.pairs import survey_pairs
 
 __all__ = ["add_arguments", "run"]
 
@@ -40,36 +39,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--raw", metavar="DIR_RAW", type=Path,
                         help="also write the raw slant-range patches of the same places here")
     add_survey_options(parser)
-    parser.add_argument("--overwrite", action="store_true", help="replace existing pair files")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace existing pair files (only pair files)")
 
 
 def run(args: argparse.Namespace) -> int:
     """``sss-canonical pairs``; returns the exit code (bad input raises SssCanonicalError)."""
-    if len(args.inputs) < 2:
-        raise MosaicError("pairs needs at least two survey lines")
-    if not (args.size > 0):
-        raise MosaicError(f"--size must be a positive number of metres, got {args.size}")
-    given = resolve_parameters(args.params, args.param)
-    for folder in (args.output, args.raw):
-        if folder is not None and folder.exists() and not folder.is_dir():
-            raise MosaicError(f"{folder} exists and is not a folder")
-    lines = []
+    source = survey_source_from(args)
     with progress_bar(args, "pairs") as bar:
-        for path in args.inputs:
-            counts = StreamCounts()
-            batches = canonical_batches(path, given, ping_topic=args.ping_topic,
-                                        altitude_topic=args.altitude_topic,
-                                        xtf_pair=args.xtf_pair, counts=counts,
-                                        progress=bar.advance)
-            lines.append(line_from_batches(path.name, batches, args.raw is not None))
-        for folder in (args.output, args.raw):
-            if folder is not None:
-                folder.mkdir(parents=True, exist_ok=True)
-        written, raw_written = write_pairs(lines, args.size, args.output, args.raw,
-                                           args.overwrite)
-    if written == 0:
-        raise MosaicError("the lines do not overlap: no place is seen by two of them "
-                          f"(footprints from the poses, patches of {args.size:g} m)")
+        written, raw_written = survey_pairs(source, args.size, args.output, args.raw,
+                                            args.overwrite, bar.advance)
     if not args.quiet:
         print(f"pairs: {written} canonical pairs in {args.output}"
               + (f", {raw_written} raw pairs in {args.raw}" if args.raw else ""))

@@ -8,9 +8,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from sss_canonical_ros.commands.options import add_survey_options
+from sss_canonical_ros.commands.options import add_survey_options, survey_source_from
 from sss_canonical_ros.commands.progress import progress_bar
-from sss_canonical_ros.io.parameter_file import resolve_parameters
 from sss_canonical_ros.replay import (
     CANONICAL_TOPIC,
     WATERFALL_TOPIC,
@@ -50,20 +49,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("-j", "--jobs", type=int, default=1, metavar="N",
                         help="transform in N worker processes (default 1: in this process)")
     parser.add_argument("--overwrite", action="store_true",
-                        help="replace existing outputs")
+                        help="replace existing outputs this package wrote")
 
 
 def run(args: argparse.Namespace) -> int:
     """``sss-canonical replay``; returns the exit code (bad input raises SssCanonicalError)."""
-    given = resolve_parameters(args.params, args.param)
+    source = survey_source_from(args)
     bar = progress_bar(args, "replay")
     try:
         summary = replay(
-            args.input, args.output, params=given, ping_topic=args.ping_topic,
-            altitude_topic=args.altitude_topic, overwrite=args.overwrite,
-            waterfall=args.waterfall, png=args.png, png_raw=args.png_raw, npz=args.npz,
-            png_width=args.png_width, figure=args.figure, progress=bar.reach, jobs=args.jobs,
-            xtf_pair=args.xtf_pair,
+            source, args.output, overwrite=args.overwrite, waterfall=args.waterfall,
+            png=args.png, png_raw=args.png_raw, npz=args.npz, png_width=args.png_width,
+            figure=args.figure, progress=bar.reach, jobs=args.jobs,
         )
     except (ReplayIncomplete, ReplayInterrupted) as e:
         bar.close()

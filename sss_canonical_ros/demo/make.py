@@ -102,10 +102,51 @@ def prepare_out(out: Path) -> None:
                                    "the next run\n")
 
 
+def _live(survey, out: Path, quick: bool) -> None:
+    """Step 3: line 0 played into the live node over DDS; SystemExit if it lost pings."""
+    from sss_canonical_ros.demo.live import run_live_demo
+    from sss_canonical_ros.sim.writer import survey_parameters
+
+    line = survey.lines[0]
+    rate = 50.0
+    n_live = min(line.raw.shape[0], 400 if not quick else 200)
+    params = {k: v for k, v in survey_parameters(survey).items()
+              if k in ("slant_resolution", "ground_resolution", "max_ground_range",
+                       "lambertian_law", "beam_width_deg", "depression_deg",
+                       "nadir_angle_deg")}
+    _say(f"[3/5] live node: {n_live} pings of line 0 at {rate:g} Hz over DDS (loopback, "
+         f"domain {os.environ['ROS_DOMAIN_ID']})")
+    live = run_live_demo(line.raw[:n_live], line.altitudes[:n_live], rate, params, out)
+    _say(f"      sent {live['pings_sent']}, canonical received {live['canonical_received']}, "
+         f"waterfalls {live['waterfalls_received']}, node exit code {live['exit_code']}")
+    _say(f"      latency ping stamp -> canonical received: p50 {live['latency_p50_ms']:.2f} "
+         f"ms, p99 {live['latency_p99_ms']:.2f} ms, max {live['latency_max_ms']:.2f} ms")
+    if live["png"]:
+        _say(f"      -> {live['png']}")
+    if live["exit_code"] != 0 or live["canonical_received"] < live["pings_sent"]:
+        raise SystemExit("demo: the live node lost pings or did not stop cleanly")
+
+
+def _offline(sample: Path, out: Path) -> None:
+    """Steps 4 and 5: the line-0 bag replayed, the patch pairs scored (the command line)."""
+    _say("[4/5] offline replay of the line-0 bag")
+    _cli("replay", str(sample / "bags" / "line_0"), "-o", str(out / "replay_line_0"),
+         "--params", str(sample / "params.yaml"), "--png", str(out / "replay_line_0.png"),
+         "--npz", str(out / "replay_line_0.npz"), "--waterfall", "--quiet")
+    data = np.load(out / "replay_line_0.npz")
+    _say(f"      -> {out / 'replay_line_0'} (bag: /sss/canonical, /sss/waterfall)")
+    _say(f"      -> {out / 'replay_line_0.png'}")
+    _say(f"      -> {out / 'replay_line_0.npz'} (canonical {data['canonical'].shape} float32, "
+         f"stamps, ground-range grid)")
+
+    _say("[5/5] patch-pair evaluation: raw against each law (the paper's Tables I-III)")
+    _cli("evaluate", str(sample / "pairs"), "--json", str(out / "evaluation.json"))
+    _say(f"      -> {out / 'evaluation.json'}")
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the demo; returns the exit code."""
     from sss_canonical_ros.sim import SurveyOptions, simulate_survey, write_survey
-    from sss_canonical_ros.sim.writer import survey_parameters
 
     ap = argparse.ArgumentParser(prog="python -m sss_canonical_ros.demo.make", description=__doc__)
     ap.add_argument("--out", type=Path, default=Path("out"), help="output folder (rewritten)")
@@ -132,40 +173,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.no_node:
         _say("[3/5] live node: skipped (--no-node)")
     else:
-        from sss_canonical_ros.demo.live import run_live_demo
-
-        line = survey.lines[0]
-        rate = 50.0
-        n_live = min(line.raw.shape[0], 400 if not args.quick else 200)
-        params = {k: v for k, v in survey_parameters(survey).items()
-                  if k in ("slant_resolution", "ground_resolution", "max_ground_range",
-                           "lambertian_law", "beam_width_deg", "depression_deg",
-                           "nadir_angle_deg")}
-        _say(f"[3/5] live node: {n_live} pings of line 0 at {rate:g} Hz over DDS (loopback, "
-             f"domain {os.environ['ROS_DOMAIN_ID']})")
-        live = run_live_demo(line.raw[:n_live], line.altitudes[:n_live], rate, params, out)
-        _say(f"      sent {live['pings_sent']}, canonical received {live['canonical_received']}, "
-             f"waterfalls {live['waterfalls_received']}, node exit code {live['exit_code']}")
-        _say(f"      latency ping stamp -> canonical received: p50 {live['latency_p50_ms']:.2f} "
-             f"ms, p99 {live['latency_p99_ms']:.2f} ms, max {live['latency_max_ms']:.2f} ms")
-        if live["png"]:
-            _say(f"      -> {live['png']}")
-        if live["exit_code"] != 0 or live["canonical_received"] < live["pings_sent"]:
-            raise SystemExit("demo: the live node lost pings or did not stop cleanly")
-
-    _say("[4/5] offline replay of the line-0 bag")
-    _cli("replay", str(sample / "bags" / "line_0"), "-o", str(out / "replay_line_0"),
-         "--params", str(sample / "params.yaml"), "--png", str(out / "replay_line_0.png"),
-         "--npz", str(out / "replay_line_0.npz"), "--waterfall", "--quiet")
-    data = np.load(out / "replay_line_0.npz")
-    _say(f"      -> {out / 'replay_line_0'} (bag: /sss/canonical, /sss/waterfall)")
-    _say(f"      -> {out / 'replay_line_0.png'}")
-    _say(f"      -> {out / 'replay_line_0.npz'} (canonical {data['canonical'].shape} float32, "
-         f"stamps, ground-range grid)")
-
-    _say("[5/5] patch-pair evaluation: raw against each law (the paper's Tables I-III)")
-    _cli("evaluate", str(sample / "pairs"), "--json", str(out / "evaluation.json"))
-    _say(f"      -> {out / 'evaluation.json'}")
+        _live(survey, out, args.quick)
+    _offline(sample, out)
     _say(f"\ndemo done in {time.monotonic() - start:.0f} s; everything is under {out}/")
     return 0
 

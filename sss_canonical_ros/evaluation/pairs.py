@@ -25,9 +25,12 @@ from pathlib import Path
 
 import numpy as np
 
+from sss_canonical_ros.core.config import LAMBERTIAN_LAWS
 from sss_canonical_ros.errors import EvaluationError
+from sss_canonical_ros.files import FileFormat, FileKind, write_whole
 
 __all__ = [
+    "PAIR_NPZ",
     "REPRESENTATIONS",
     "PairWindows",
     "PatchPair",
@@ -36,6 +39,7 @@ __all__ = [
     "extract_pair",
     "load_pair",
     "load_pairs",
+    "method_folders",
     "pair_windows",
     "save_pair",
 ]
@@ -44,6 +48,10 @@ _KEYS = ("image1", "image2", "keypoints1", "keypoints2")
 _TRANSFORMS = ("transform1", "transform2")
 _TEXTS = ("line1", "line2", "representation")
 REPRESENTATIONS = ("raw", "canonical")
+#: A pair file, as ``--overwrite`` knows one this package wrote (the arrays every pair has).
+PAIR_NPZ = FileFormat(FileKind.NPZ, _KEYS, "patch pair NPZ")
+#: Method folders in the order they are reported: raw first, then the laws.
+_ORDER = ("raw", *LAMBERTIAN_LAWS)
 
 
 @dataclass(frozen=True)
@@ -103,19 +111,25 @@ def check_pair(image1, image2, keypoints1, keypoints2, where: str) -> None:
 
 
 def save_pair(path: str | Path, pair: PatchPair, overwrite: bool = False) -> Path:
-    """Write ``pair`` as ``path`` (``.npz``); refuse an existing file unless ``overwrite``."""
+    """Write ``pair`` as ``path`` (``.npz``), whole; refuse an existing file unless
+    ``overwrite`` (and then replace only a pair file, sss_canonical_ros.files)."""
     path = Path(path)
-    if path.exists() and not overwrite:
-        raise EvaluationError(f"{path} exists; refusing to overwrite it")
-    path.parent.mkdir(parents=True, exist_ok=True)
     arrays = {k: getattr(pair, k) for k in _KEYS}
     for k in (*_TRANSFORMS, *_TEXTS):
         value = getattr(pair, k)
         if value is not None:
             arrays[k] = np.asarray(value, dtype=np.float64 if k in _TRANSFORMS else None)
-    with path.open("wb") as f:
-        np.savez(f, **arrays)
-    return path
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return write_whole(path, lambda f: np.savez(f, **arrays), PAIR_NPZ, overwrite,
+                       error=EvaluationError)
+
+
+def method_folders(folder: Path) -> list[tuple[str, Path]]:
+    """``(name, folder)`` of each method sub-folder holding pairs, raw first then the laws."""
+    subs = [p for p in folder.iterdir() if p.is_dir() and any(p.glob("*.npz"))]
+    rank = {name: i for i, name in enumerate(_ORDER)}
+    subs.sort(key=lambda p: (rank.get(p.name, len(rank)), p.name))
+    return [(p.name, p) for p in subs]
 
 
 def load_pair(path: str | Path) -> PatchPair:

@@ -58,8 +58,10 @@ from sss_canonical_ros.evaluation.protocol import (
     Protocol,
     to_8bit,
 )
+from sss_canonical_ros.files import FileFormat, FileKind
 
 __all__ = [
+    "EVALUATION_JSON",
     "Evaluation",
     "EvaluationOptions",
     "PairScores",
@@ -69,6 +71,10 @@ __all__ = [
     "format_tables",
     "score_pair",
 ]
+
+#: ``evaluate --json``: one folder's ``Evaluation.to_dict``, or ``{"methods": ...}`` of them.
+EVALUATION_JSON = FileFormat(FileKind.JSON, ("pairs", "summary"), "JSON of evaluate",
+                             also=(FileFormat(FileKind.JSON, ("methods",)),))
 
 #: Higher is better for these; lower for the distances.
 _HIGHER = {"correlation": True, "chi_square": False, "kl_divergence": False}

@@ -586,7 +586,7 @@ def _check_readable(path: Path) -> None:
     or socket as the bag or as any file of a bag folder (``metadata.yaml`` a symlink to
     ``/dev/zero``), and a ``metadata.yaml`` beyond :data:`MAX_METADATA_BYTES`."""
     from sss_canonical_ros.errors import SssCanonicalError
-    from sss_canonical_ros.io.files import check_regular_input
+    from sss_canonical_ros.files import check_regular_input
 
     try:
         if not path.is_dir():

@@ -10,7 +10,7 @@ import yaml
 
 from sss_canonical_ros.core.parameters import NODE_NAME, validate_parameters
 from sss_canonical_ros.errors import ConfigError, SssCanonicalError
-from sss_canonical_ros.io.files import read_bounded
+from sss_canonical_ros.files import read_bounded
 
 __all__ = [
     "MAX_PARAMETER_FILE_BYTES",

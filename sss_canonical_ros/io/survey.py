@@ -42,8 +42,9 @@ with the same pipeline. ``SurveyPing.altitude_from`` says which source was used.
 from __future__ import annotations
 
 import math
+import os
 from collections import deque
-from collections.abc import Callable, Collection, Iterator, Mapping
+from collections.abc import Callable, Collection, Iterable, Iterator, Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -74,6 +75,7 @@ __all__ = [
     "ns_to_seconds",
     "Survey",
     "SurveyPing",
+    "SurveySource",
     "read_survey",
 ]
 
@@ -85,6 +87,74 @@ XTF_FRAME_ID = "sss"
 MAX_PENDING = 1024
 
 _EMPTY = np.zeros(0, dtype=np.uint8)
+
+
+@dataclass(frozen=True, init=False)
+class SurveySource:
+    """How to read one or more surveys: the inputs, the node parameters given (as from
+    ``--params`` and ``-p``), the ping and altitude topics (None: the defaults; the pose topic
+    is the ``pose_topic`` parameter) and the XTF channel pair. Made once from the command line
+    (``commands.options.survey_source_from``) and given to every reader: :class:`Survey`,
+    ``replay``, ``canonical_batches``, the batch, the mosaic, the evaluation tools.
+
+    A reader takes a source of one input (:attr:`path`); :meth:`each` gives one per input. A
+    plain path reads as a source with everything else at its default (:meth:`of`).
+
+    >>> s = SurveySource("line.xtf", {"ground_resolution": 0.1}, xtf_pair=1)
+    >>> s.path, s.params, s.xtf_pair
+    (PosixPath('line.xtf'), {'ground_resolution': 0.1}, 1)
+    >>> [one.path.name for one in SurveySource(["a.xtf", "b_bag"]).each()]
+    ['a.xtf', 'b_bag']
+    >>> s.with_params({"altitude_source": "sonar"}).params
+    {'ground_resolution': 0.1, 'altitude_source': 'sonar'}
+    """
+
+    paths: tuple[Path, ...]
+    params: Mapping[str, object]
+    ping_topic: str | None
+    altitude_topic: str | None
+    xtf_pair: int
+
+    def __init__(self, paths: str | os.PathLike[str] | Iterable[str | os.PathLike[str]] = (),
+                 params: Mapping[str, object] | None = None, *, ping_topic: str | None = None,
+                 altitude_topic: str | None = None, xtf_pair: int = 0) -> None:
+        many = (paths,) if isinstance(paths, (str, os.PathLike)) else tuple(paths)
+        object.__setattr__(self, "paths", tuple(Path(p) for p in many))
+        object.__setattr__(self, "params", dict(params or {}))  # a copy: the caller's stays
+        object.__setattr__(self, "ping_topic", ping_topic)
+        object.__setattr__(self, "altitude_topic", altitude_topic)
+        object.__setattr__(self, "xtf_pair", xtf_pair)
+
+    @classmethod
+    def of(cls, source: SurveySource | str | os.PathLike[str]) -> SurveySource:
+        """``source`` itself, or a source of that one path with every option at its default."""
+        return source if isinstance(source, SurveySource) else cls(source)
+
+    @property
+    def path(self) -> Path:
+        """The one input of a source of one input (ValueError for several or none)."""
+        if len(self.paths) != 1:
+            raise ValueError(f"a reader takes a survey source of one input, not "
+                             f"{len(self.paths)}: use SurveySource.each()")
+        return self.paths[0]
+
+    def each(self) -> tuple[SurveySource, ...]:
+        """One source per input, with the same parameters, topics and pair."""
+        return tuple(self.for_input(p) for p in self.paths)
+
+    def for_input(self, path: str | os.PathLike[str]) -> SurveySource:
+        """A source of the one input ``path``, read as this one reads its inputs."""
+        return replace(self, paths=(Path(path),))
+
+    def with_params(self, params: Mapping[str, object]) -> SurveySource:
+        """The same source with ``params`` over its given parameters."""
+        return replace(self, params={**self.params, **params})
+
+    @property
+    def reading(self) -> dict[str, object]:
+        """The topics and pair as a mapping (what, besides the parameters, shapes the rows)."""
+        return {"ping_topic": self.ping_topic, "altitude_topic": self.altitude_topic,
+                "xtf_pair": self.xtf_pair}
 
 
 @dataclass(frozen=True)
@@ -178,10 +248,10 @@ class Survey:
     """An open survey; iterate it for :class:`SurveyPing` in log-time order (once).
 
     Args:
-        path: a rosbag2 folder, a bare ``.mcap`` file, or an ``.xtf`` file (never modified).
-        ping_topic, altitude_topic: topics to read (bags only); None picks the defaults.
-        params: node parameters, checked here (``max_altitude_age``, ``input_layout`` used).
-        xtf_pair: which sidescan channel pair of a dual-frequency XTF file (0: the first).
+        source: the input (a rosbag2 folder, a bare ``.mcap`` file, or an ``.xtf`` file; never
+            modified) and how to read it (:class:`SurveySource`: its parameters, checked here,
+            the topics of a bag, the sidescan channel pair of a dual-frequency XTF file); a
+            plain path reads with every option at its default.
         progress: called as ``progress(pings so far, ping_count)`` after each ping yielded.
 
     After iterating, :attr:`messages_read` says how far it got. Reading a truncated or corrupt
@@ -190,18 +260,18 @@ class Survey:
 
     def __init__(
         self,
-        path: str | Path,
-        ping_topic: str | None = None,
-        altitude_topic: str | None = None,
-        params: Mapping[str, object] | None = None,
+        source: SurveySource | str | Path,
         *,
-        xtf_pair: int = 0,
         progress: Callable[[int, int | None], None] | None = None,
     ) -> None:
-        self.path = Path(path)
-        self.xtf_pair = xtf_pair
+        source = SurveySource.of(source)
+        self.source = source
+        self.path = source.path
+        self.xtf_pair = source.xtf_pair
+        params = source.params
+        ping_topic, altitude_topic = source.ping_topic, source.altitude_topic
         self._progress = progress
-        given = dict(params or {})
+        given = dict(params)
         self.given = given
         #: Parameters the input itself sets (XTF file header, bag metadata) and where from.
         self.sonar_defaults: dict[str, float] = {}
@@ -548,18 +618,13 @@ def _associate(events: Iterator[SurveyPing | _Altitude | _Pose], buffer: Altitud
 
 
 def read_survey(
-    path: str | Path,
-    ping_topic: str | None = None,
-    altitude_topic: str | None = None,
-    params: Mapping[str, object] | None = None,
+    source: SurveySource | str | Path,
     *,
-    xtf_pair: int = 0,
     progress: Callable[[int, int | None], None] | None = None,
 ) -> Iterator[SurveyPing]:
     """The pings of a rosbag2 folder, bare ``.mcap`` or ``.xtf`` with their altitudes, streamed.
 
     See :class:`Survey` (and the module docstring for the topic choice and the association).
     """
-    with Survey(path, ping_topic, altitude_topic, params, xtf_pair=xtf_pair,
-                progress=progress) as survey:
+    with Survey(source, progress=progress) as survey:
         yield from survey

@@ -32,10 +32,12 @@ import numpy as np
 
 from sss_canonical_ros.core.mapping import PingMapping
 from sss_canonical_ros.evaluation.pairs import PatchPair, save_pair
+from sss_canonical_ros.io.survey import SurveySource
 from sss_canonical_ros.mosaic.grid import MosaicError
-from sss_canonical_ros.replay.stream import CanonicalBatch
+from sss_canonical_ros.replay.stream import CanonicalBatch, canonical_batches
 
-__all__ = ["PairLine", "cut_pairs", "find_centres", "line_from_batches", "write_pairs"]
+__all__ = ["PairLine", "cut_pairs", "find_centres", "line_from_batches", "survey_pairs",
+           "write_pairs"]
 
 #: Keypoints per pair: a ``KEYPOINT_GRID`` x ``KEYPOINT_GRID`` grid over the patch's middle.
 KEYPOINT_GRID = 5
@@ -281,4 +283,30 @@ def write_pairs(lines: list[PairLine], size: float, out: Path, raw_out: Path | N
                     raw_written += 1
                 if progress is not None:
                     progress(1)
+    return written, raw_written
+
+
+def survey_pairs(source: SurveySource, size: float, out: Path, raw_out: Path | None = None,
+                 overwrite: bool = False, progress: Callable[[int], None] | None = None
+                 ) -> tuple[int, int]:
+    """The pairs of every two lines of ``source`` (each input one line, read through the
+    replayer's pipeline) into ``out``, and the raw ones into ``raw_out``; ``(pairs written, raw
+    pairs written)``; ``progress(1)`` after each ping read. MosaicError with the reason: fewer
+    than two lines, a bad size, an output that is no folder, lines that do not overlap."""
+    if len(source.paths) < 2:
+        raise MosaicError("pairs needs at least two survey lines")
+    if not (size > 0):
+        raise MosaicError(f"--size must be a positive number of metres, got {size}")
+    folders = [f for f in (out, raw_out) if f is not None]
+    for folder in folders:
+        if folder.exists() and not folder.is_dir():
+            raise MosaicError(f"{folder} exists and is not a folder")
+    lines = [line_from_batches(one.path.name, canonical_batches(one, progress=progress),
+                               raw_out is not None) for one in source.each()]
+    for folder in folders:
+        folder.mkdir(parents=True, exist_ok=True)
+    written, raw_written = write_pairs(lines, size, out, raw_out, overwrite)
+    if written == 0:
+        raise MosaicError("the lines do not overlap: no place is seen by two of them "
+                          f"(footprints from the poses, patches of {size:g} m)")
     return written, raw_written

@@ -13,6 +13,9 @@ from pathlib import Path
 
 import numpy as np
 
+from sss_canonical_ros.files import PNG, PNG_SOFTWARE, write_whole
+from sss_canonical_ros.mosaic.grid import MosaicError
+
 __all__ = ["nice_length", "write_preview"]
 
 
@@ -31,8 +34,9 @@ def nice_length(span: float) -> float:
 
 
 def write_preview(tif: str | Path, png: str | Path, *, max_pixels: int = 1600,
-                  title: str | None = None) -> Path:
-    """Draw ``tif`` into ``png`` (module docstring); returns the PNG's path."""
+                  title: str | None = None, overwrite: bool = False) -> Path:
+    """Draw ``tif`` into ``png`` (module docstring), whole, refusing an existing file unless
+    ``overwrite`` (and then any but a PNG this package wrote); returns the PNG's path."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -70,7 +74,10 @@ def write_preview(tif: str | Path, png: str | Path, *, max_pixels: int = 1600,
     if title:
         ax.set_title(title, fontsize=10)
     fig.tight_layout()
-    png = Path(png)
-    fig.savefig(png)
-    plt.close(fig)
-    return png
+    try:
+        # The Software text chunk is how a later --overwrite knows the file as the package's.
+        return write_whole(png, lambda f: fig.savefig(f, format="png",
+                                                      metadata={"Software": PNG_SOFTWARE}),
+                           PNG, overwrite, error=MosaicError)
+    finally:
+        plt.close(fig)

@@ -60,20 +60,21 @@ def write_geotiff(
     progress: Callable[[int], None] | None = None,
     tags: dict[str, str] | None = None,
 ) -> Path:
-    """Write ``blocks`` (``((row_off, col_off, h, w), float32)``, covering ``grid``) to ``path``.
+    """Write ``blocks`` (``((row_off, col_off, h, w), float32)``, covering ``grid``) to ``path``,
+    whole (under a temporary name, then renamed: sss_canonical_ros.files).
 
-    Refuses an existing file unless ``overwrite``; ``progress(pixels)`` after each block.
+    Refuses an existing file unless ``overwrite``, and then any but a GeoTIFF this package
+    wrote (tag ``SOFTWARE`` ``sss_canonical_ros ...``, which ``tags`` should say);
+    ``progress(pixels)`` after each block.
     """
     import rasterio
     from rasterio.enums import Resampling
     from rasterio.transform import Affine
     from rasterio.windows import Window
 
+    from sss_canonical_ros.files import GEOTIFF, check_writable_folder, whole_file
+
     path = Path(path)
-    if path.exists() and not overwrite:
-        raise MosaicError(f"{path} exists; refusing to overwrite it (use --overwrite)")
-    if not path.parent.is_dir():
-        raise MosaicError(f"cannot write {path}: folder {path.parent} does not exist")
     t = grid.lattice.tile
     profile = {
         "driver": "GTiff", "dtype": "float32", "count": 1, "nodata": float("nan"),
@@ -81,26 +82,24 @@ def write_geotiff(
         "transform": Affine(*grid.transform), "tiled": True, "blockxsize": t, "blockysize": t,
         "compress": "deflate", "predictor": 3, "BIGTIFF": "IF_SAFER", "SPARSE_OK": True,
     }
-    tmp = path.with_name(path.name + ".partial")
-    try:
-        with rasterio.open(tmp, "w", **profile) as dst:
-            for (r, c, h, w), block in blocks:
-                if np.isfinite(block).any():  # an empty block stays sparse: read as nodata
-                    dst.write(block[np.newaxis], window=Window(c, r, w, h))
-                if progress is not None:
-                    progress(h * w)
-            if tags:
-                dst.update_tags(**tags)
-        factors = overview_factors(grid)
-        if factors:
-            with rasterio.open(tmp, "r+") as dst:
-                dst.build_overviews(factors, Resampling.average)
-                dst.update_tags(ns="rio_overview", resampling="average")
-        tmp.replace(path)
-    except rasterio.errors.RasterioIOError as e:
-        raise MosaicError(f"cannot write {path}: {e}") from e
-    finally:
-        tmp.unlink(missing_ok=True)
+    check_writable_folder(path.resolve().parent, f"the mosaic {path.name}", MosaicError)
+    with whole_file(path, GEOTIFF, overwrite, error=MosaicError) as tmp:
+        try:
+            with rasterio.open(tmp, "w", **profile) as dst:
+                for (r, c, h, w), block in blocks:
+                    if np.isfinite(block).any():  # an empty block stays sparse: nodata
+                        dst.write(block[np.newaxis], window=Window(c, r, w, h))
+                    if progress is not None:
+                        progress(h * w)
+                if tags:
+                    dst.update_tags(**tags)
+            factors = overview_factors(grid)
+            if factors:
+                with rasterio.open(tmp, "r+") as dst:
+                    dst.build_overviews(factors, Resampling.average)
+                    dst.update_tags(ns="rio_overview", resampling="average")
+        except rasterio.errors.RasterioIOError as e:
+            raise MosaicError(f"cannot write {path}: {e}") from e
     return path
 
 

@@ -15,8 +15,6 @@ from typing import BinaryIO
 
 import numpy as np
 
-from sss_canonical_ros.errors import SssCanonicalError
-
 __all__ = ["display_limits", "to_mono8", "write_png", "write_png_rows"]
 
 
@@ -70,23 +68,23 @@ def to_mono8(
 def write_png(path: str | Path, image: np.ndarray, overwrite: bool = False) -> Path:
     """Write a ``(rows, cols)`` uint8 or ``(rows, cols, 3)`` uint8 picture; refuse to overwrite.
 
-    The file is written whole or not at all (io/files.py ``write_whole``) and carries the
-    package's ``Software`` text chunk, by which ``--overwrite`` knows it as the package's own.
+    The file is written whole or not at all (sss_canonical_ros.files ``write_whole``) and
+    carries the package's ``Software`` text chunk, by which ``--overwrite`` knows it as the
+    package's own (and replaces no other file).
     """
     from PIL import Image  # Pillow is needed only for pictures
     from PIL.PngImagePlugin import PngInfo
 
-    from sss_canonical_ros.io.files import PNG_SOFTWARE, write_whole
+    from sss_canonical_ros.files import PNG, PNG_SOFTWARE, check_output, write_whole
 
     path = Path(path)
-    if path.exists() and not overwrite:
-        raise SssCanonicalError(f"{path} exists; refusing to overwrite it (use --overwrite)")
+    check_output(path, overwrite, PNG)
     image = np.ascontiguousarray(image, dtype=np.uint8)
     path.parent.mkdir(parents=True, exist_ok=True)
     info = PngInfo()
     info.add_text("Software", PNG_SOFTWARE)
     write_whole(path, lambda f: Image.fromarray(image).save(f, format="PNG", pnginfo=info),
-                overwrite)
+                PNG, overwrite)
     return path
 
 
@@ -107,11 +105,10 @@ def write_png_rows(path: str | Path, blocks: Iterable[np.ndarray], height: int, 
     Pillow's adaptive filtering gives, at a fifth of the time. Like :func:`write_png` it is
     written whole or not at all and carries the package's ``Software`` text chunk.
     """
-    from sss_canonical_ros.io.files import PNG_SOFTWARE, write_whole
+    from sss_canonical_ros.files import PNG, PNG_SOFTWARE, check_output, write_whole
 
     path = Path(path)
-    if path.exists() and not overwrite:
-        raise SssCanonicalError(f"{path} exists; refusing to overwrite it (use --overwrite)")
+    check_output(path, overwrite, PNG)
     if height < 1 or width < 1:
         raise ValueError(f"a PNG has at least one row and column, got {height} x {width}")
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -136,5 +133,5 @@ def write_png_rows(path: str | Path, blocks: Iterable[np.ndarray], height: int, 
         _chunk(f, b"IDAT", deflate.flush())
         _chunk(f, b"IEND", b"")
 
-    write_whole(path, write, overwrite)
+    write_whole(path, write, PNG, overwrite)
     return path

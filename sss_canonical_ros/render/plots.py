@@ -131,19 +131,16 @@ def _figure(width_in: float, height_in: float) -> Figure:
 
 def save_figure(fig: Figure, path: str | Path, overwrite: bool = False) -> Path:
     """Write ``fig`` as a PNG at :data:`DPI`, whole or not at all; refuse to overwrite unless
-    asked, and even then replace only a PNG this package wrote (io/files.py)."""
-    from sss_canonical_ros.io.files import PNG_SOFTWARE, check_replaceable, write_whole
+    asked, and even then replace only a PNG this package wrote (sss_canonical_ros.files)."""
+    from sss_canonical_ros.files import PNG, PNG_SOFTWARE, check_output, write_whole
 
     path = Path(path)
-    if path.exists() or path.is_symlink():
-        if not overwrite:
-            raise SssCanonicalError(f"{path} exists; refusing to overwrite it (use --overwrite)")
-        check_replaceable(path, "png")
+    check_output(path, overwrite, PNG)  # before a folder is made for it
     path.parent.mkdir(parents=True, exist_ok=True)
     # The Software text chunk is how a later --overwrite knows the file as the package's own.
-    write_whole(path, lambda f: fig.savefig(f, dpi=DPI, format="png",
-                                            metadata={"Software": PNG_SOFTWARE}), overwrite)
-    return path
+    return write_whole(path, lambda f: fig.savefig(f, dpi=DPI, format="png",
+                                                   metadata={"Software": PNG_SOFTWARE}),
+                       PNG, overwrite)
 
 
 def shrink(rows: np.ndarray, max_rows: int = MAX_ROWS, max_cols: int = MAX_COLUMNS,

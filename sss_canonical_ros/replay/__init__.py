@@ -18,10 +18,14 @@ everything read before the fault has been written; OUTPUT is then a valid bag, a
 says how far it got. INPUT is opened read-only. Existing outputs are refused unless
 ``--overwrite``.
 
-Python API: :func:`replay` (the command without the command line) and, re-exported from
-:mod:`sss_canonical_ros.io.survey`, :func:`read_survey` and :class:`SurveyPing`::
+Python API: :func:`replay` (the command without the command line), given how to read the
+survey (:class:`sss_canonical_ros.io.survey.SurveySource`, or a plain path)::
 
-    read_survey(path, ping_topic=None, altitude_topic=None, params=None) -> Iterator[SurveyPing]
+    replay(SurveySource(path, params), output, npz="c.npz") -> ReplaySummary
+
+The pings themselves, without the transform: :func:`sss_canonical_ros.io.survey.read_survey`;
+the canonical rows in memory, batch by batch: :func:`sss_canonical_ros.replay.stream.
+canonical_batches`.
 """
 
 from sss_canonical_ros.replay.batches import BATCH

@@ -15,12 +15,14 @@ from typing import TYPE_CHECKING, BinaryIO
 import numpy as np
 
 from sss_canonical_ros.errors import SssCanonicalError, os_error_line
+from sss_canonical_ros.files import FileFormat, FileKind
 from sss_canonical_ros.replay.summary import ReplaySummary
 
 if TYPE_CHECKING:
     from sss_canonical_ros.replay.batches import BatchWriter
 
 __all__ = [
+    "REPLAY_NPZ",
     "Columns",
     "RowSpool",
     "check_paths",
@@ -29,6 +31,9 @@ __all__ = [
     "write_figure",
     "write_files",
 ]
+
+#: ``replay --npz``, as ``--overwrite`` knows one this package wrote (every one holds these).
+REPLAY_NPZ = FileFormat(FileKind.NPZ, ("canonical", "params"), "NPZ")
 
 
 class RowSpool:
@@ -163,10 +168,10 @@ def waterfall_picture(rows: np.ndarray, width: int | None = None, block: int = 1
 
 def check_paths(source: Path, output: Path, files: Sequence[Path | None], overwrite: bool) -> None:
     """Every output checked before anything is read or written: none is the input, none may
-    clobber what the user has (io/bags.py, io/files.py say what ``--overwrite`` may replace),
-    and each folder they go to takes a new file."""
+    clobber what the user has (io/bags.py, sss_canonical_ros.files say what ``--overwrite``
+    may replace), and each folder they go to takes a new file."""
+    from sss_canonical_ros.files import PNG, check_output, check_writable_folder
     from sss_canonical_ros.io.bags import check_overwritable
-    from sss_canonical_ros.io.files import check_replaceable, check_writable_folder
 
     if not source.exists():
         raise SssCanonicalError(f"{source} does not exist")
@@ -187,10 +192,7 @@ def check_paths(source: Path, output: Path, files: Sequence[Path | None], overwr
     for f in files:
         if f is None:
             continue
-        if f.exists() or f.is_symlink():
-            if not overwrite:
-                raise SssCanonicalError(f"{f} exists; refusing to overwrite it (use --overwrite)")
-            check_replaceable(f, "npz" if f.suffix.lower() == ".npz" else "png")
+        check_output(f, overwrite, REPLAY_NPZ if f.suffix.lower() == ".npz" else PNG)
         check_writable_folder(f.resolve().parent, f.name)
 
 
@@ -237,10 +239,10 @@ def write_npz(path: Path, pipe: BatchWriter, values: Mapping, overwrite: bool) -
             for name, array in arrays.items():
                 _npy_entry(zf, name, array)
 
-    from sss_canonical_ros.io.files import write_whole
+    from sss_canonical_ros.files import write_whole
 
     # Whole or not at all: a full disk leaves no 0-byte or half NPZ.
-    write_whole(path, write, overwrite)
+    write_whole(path, write, REPLAY_NPZ, overwrite)
 
 
 def write_files(pipe: BatchWriter, summary: ReplaySummary, values: Mapping, png: Path | None,

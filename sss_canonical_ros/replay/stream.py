@@ -11,7 +11,7 @@ the ground grid too large. So a mosaic shows the rows ``replay`` writes.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -20,7 +20,7 @@ import numpy as np
 from sss_canonical_ros.core.config import CanonicalConfig
 from sss_canonical_ros.core.geometry import GroundGrid
 from sss_canonical_ros.errors import GridError, SssCanonicalError
-from sss_canonical_ros.io.survey import Survey, SurveyPing
+from sss_canonical_ros.io.survey import Survey, SurveyPing, SurveySource
 from sss_canonical_ros.replay.batches import BATCH
 
 __all__ = ["CanonicalBatch", "StreamCounts", "canonical_batches"]
@@ -100,23 +100,20 @@ class _Batcher:
 
 
 def canonical_batches(
-    path: str | Path,
-    params: Mapping[str, object] | None = None,
+    source: SurveySource | str | Path,
     *,
-    ping_topic: str | None = None,
-    altitude_topic: str | None = None,
-    xtf_pair: int = 0,
     counts: StreamCounts | None = None,
     progress: Callable[[int], None] | None = None,
     batch: int = BATCH,
 ) -> Iterator[CanonicalBatch]:
-    """The canonical batches of one input, in order (module docstring).
+    """The canonical batches of one input (``source``: how to read it), in order (module
+    docstring).
 
     ``counts`` (when given) is filled as the input is read; ``progress(1)`` after each ping
     read. Bad input raises SssCanonicalError after the batches read before the fault.
     """
     counts = counts if counts is not None else StreamCounts()
-    with Survey(path, ping_topic, altitude_topic, params, xtf_pair=xtf_pair) as survey:
+    with Survey(source) as survey:
         counts.describe = survey.describe()
         batcher = _Batcher(survey, counts, batch)
         try:

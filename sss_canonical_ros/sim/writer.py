@@ -30,6 +30,7 @@ import dataclasses
 import math
 from collections.abc import Callable
 from pathlib import Path
+from typing import IO, Any
 
 import numpy as np
 import yaml
@@ -41,7 +42,8 @@ from sss_canonical_ros.core.parameters import (
     validate_parameters,
 )
 from sss_canonical_ros.errors import SimulationError
-from sss_canonical_ros.evaluation.pairs import save_pair
+from sss_canonical_ros.evaluation.pairs import PAIR_NPZ, save_pair
+from sss_canonical_ros.files import FileFormat, FileKind, write_whole
 from sss_canonical_ros.io.pings import ping_image_fields
 from sss_canonical_ros.render.mono8 import to_mono8, write_png
 from sss_canonical_ros.sim.pairs import survey_keypoints, survey_pairs
@@ -65,6 +67,14 @@ WORLD_FRAME = "map"
 FRAME_ID = "sss"
 #: One pose per this many pings (a navigation rate below the ping rate).
 POSE_EVERY = 2
+#: The survey's files, as ``--overwrite`` knows those this package wrote.
+PARAMS_YAML = FileFormat(FileKind.TEXT, (f"{NODE_NAME}:",), "parameter file of simulate")
+SURVEY_YAML = FileFormat(FileKind.TEXT, ("options:",), "survey.yaml of simulate")
+REFLECTIVITY_NPY = FileFormat(FileKind.NPY, name="reflectivity map of simulate")
+TRUTH_NPZ = FileFormat(FileKind.NPZ, ("stamps_ns", "east", "north", "heading_deg"),
+                       "truth NPZ of simulate")
+CORRESPONDENCES_CSV = FileFormat(FileKind.CSV, ("set", "line1", "line2", "ping", "y"),
+                                 "correspondences CSV of simulate")
 
 
 def survey_parameters(survey: Survey) -> dict[str, ParameterValue]:
@@ -85,10 +95,8 @@ def check_output_dir(out: Path, overwrite: bool) -> None:
                               f"(use --overwrite)")
 
 
-def _write_text(path: Path, text: str, overwrite: bool) -> None:
-    if path.exists() and not overwrite:
-        raise SimulationError(f"{path} exists; refusing to overwrite it")
-    path.write_text(text)
+def _write_text(path: Path, text: str, fmt: FileFormat, overwrite: bool) -> None:
+    write_whole(path, lambda f: f.write(text), fmt, overwrite, text=True, error=SimulationError)
 
 
 def line_track(survey: Survey, line: SurveyLine) -> tuple[np.ndarray, np.ndarray, float]:
@@ -114,10 +122,8 @@ def _write_truth(path: Path, survey: Survey, line: SurveyLine, bin_truth: bool,
         m = math.ceil(cfg.max_ground_range / cfg.ground_resolution)
         arrays["bin_east"], arrays["bin_north"] = bin_world_positions(
             survey.options, line.offset, m, cfg.ground_resolution)
-    if path.exists() and not overwrite:
-        raise SimulationError(f"{path} exists; refusing to overwrite it")
-    with open(path, "wb") as f:
-        np.savez(f, **arrays)  # type: ignore[arg-type]  # numpy's stub types allow_pickle
+    write_whole(path, lambda f: np.savez(f, **arrays),  # type: ignore[arg-type]  # numpy stub
+                TRUTH_NPZ, overwrite, error=SimulationError)
 
 
 def _write_bag(path: Path, line: SurveyLine, encoding: str, overwrite: bool,
@@ -148,21 +154,24 @@ def _write_bag(path: Path, line: SurveyLine, encoding: str, overwrite: bool,
 
 
 def _write_correspondences(path: Path, survey: Survey, overwrite: bool) -> None:
-    if path.exists() and not overwrite:
-        raise SimulationError(f"{path} exists; refusing to overwrite it")
-    with path.open("w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(["set", "line1", "line2", "ping", "y", "raw_column1", "raw_column2",
-                    "canonical_column1", "canonical_column2"])
-        for kset in survey.keypoint_sets:
-            raw1, _ = survey_keypoints(survey, kset, kset.line1, canonical=False)
-            raw2, _ = survey_keypoints(survey, kset, kset.line2, canonical=False)
-            can1, _ = survey_keypoints(survey, kset, kset.line1, canonical=True)
-            can2, _ = survey_keypoints(survey, kset, kset.line2, canonical=True)
-            for k in range(len(kset.pings)):
-                w.writerow([kset.name, kset.line1, kset.line2, int(kset.pings[k]),
-                            f"{kset.y[k]:.4f}", f"{raw1[k, 1]:.4f}", f"{raw2[k, 1]:.4f}",
-                            f"{can1[k, 1]:.4f}", f"{can2[k, 1]:.4f}"])
+    write_whole(path, lambda f: _correspondences(f, survey), CORRESPONDENCES_CSV, overwrite,
+                text=True, error=SimulationError)
+
+
+def _correspondences(f: IO[Any], survey: Survey) -> None:
+    """The ground truth's rows (module docstring) as CSV into ``f``."""
+    w = csv.writer(f)
+    w.writerow(["set", "line1", "line2", "ping", "y", "raw_column1", "raw_column2",
+                "canonical_column1", "canonical_column2"])
+    for kset in survey.keypoint_sets:
+        raw1, _ = survey_keypoints(survey, kset, kset.line1, canonical=False)
+        raw2, _ = survey_keypoints(survey, kset, kset.line2, canonical=False)
+        can1, _ = survey_keypoints(survey, kset, kset.line1, canonical=True)
+        can2, _ = survey_keypoints(survey, kset, kset.line2, canonical=True)
+        for k in range(len(kset.pings)):
+            w.writerow([kset.name, kset.line1, kset.line2, int(kset.pings[k]),
+                        f"{kset.y[k]:.4f}", f"{raw1[k, 1]:.4f}", f"{raw2[k, 1]:.4f}",
+                        f"{can1[k, 1]:.4f}", f"{can2[k, 1]:.4f}"])
 
 
 def _survey_metadata(survey: Survey) -> dict:
@@ -213,10 +222,12 @@ def write_survey(
     check_output_dir(out, overwrite)
     out.mkdir(parents=True, exist_ok=True)
     params = {NODE_NAME: {"ros__parameters": survey_parameters(survey)}}
-    _write_text(out / "params.yaml", yaml.safe_dump(params, sort_keys=False), overwrite)
-    _write_text(out / "survey.yaml", yaml.safe_dump(_survey_metadata(survey), sort_keys=False),
+    _write_text(out / "params.yaml", yaml.safe_dump(params, sort_keys=False), PARAMS_YAML,
                 overwrite)
-    np.save(out / "reflectivity.npy", survey.seafloor.reflectivity)
+    _write_text(out / "survey.yaml", yaml.safe_dump(_survey_metadata(survey), sort_keys=False),
+                SURVEY_YAML, overwrite)
+    write_whole(out / "reflectivity.npy", lambda f: np.save(f, survey.seafloor.reflectivity),
+                REFLECTIVITY_NPY, overwrite, error=SimulationError)
     write_png(out / "reflectivity.png", to_mono8(survey.seafloor.reflectivity), overwrite=overwrite)
     _write_correspondences(out / "correspondences.csv", survey, overwrite)
     (out / "bags").mkdir(exist_ok=True)
@@ -232,7 +243,8 @@ def write_survey(
             folder = out / "pairs" / method
             folder.mkdir(parents=True, exist_ok=True)
             for stale in folder.glob("*.npz"):  # only reached with overwrite
-                stale.unlink()
+                if PAIR_NPZ.wrote(stale):  # a pair an earlier run made; nothing else
+                    stale.unlink()
             for name, pair in by_name.items():
                 save_pair(folder / f"{name}.npz", pair)
             counts[method] = len(by_name)
