@@ -16,8 +16,7 @@ whole, and only the package's own outputs ever replaced (docs/spec.md section 4)
   :func:`check_writable_folder` tries a temporary file in the folder an output goes to before
   anything is written (a read-only folder is refused up front, leaving nothing behind).
 
->>> import tempfile, pathlib
->>> out = pathlib.Path(tempfile.mkdtemp()) / "numbers.json"
+>>> out = Path("numbers.json")
 >>> NUMBERS = FileFormat(FileKind.JSON, ("numbers",), "numbers JSON")
 >>> _ = write_whole(out, lambda f: f.write('{"numbers": [1, 2]}'), NUMBERS, text=True)
 >>> write_whole(out, lambda f: f.write("{}"), NUMBERS, text=True)

@@ -19,7 +19,7 @@ import pytest
 from bagfactory import STORE, image_msg, make_synthetic, survey_messages, write_bag
 from fault_runner import run_in_subprocess
 
-from sss_canonical_ros.commands.options import EXIT_BAD_INPUT, EXIT_OK
+from sss_canonical_ros.commands.exits import EXIT_BAD_INPUT, EXIT_OK
 from sss_canonical_ros.io.bags import open_bag
 
 pytestmark = pytest.mark.slow

@@ -37,6 +37,9 @@ from pathlib import Path
 from typing import IO
 
 from sss_canonical_ros.batch.inputs import BAG, NPZ, InputTask
+from sss_canonical_ros.errors import SssCanonicalError
+from sss_canonical_ros.replay import ReplayIncomplete, replay
+from sss_canonical_ros.replay.signals import worker_init
 
 __all__ = ["ChildResult", "replay_in_child"]
 
@@ -127,16 +130,12 @@ def _death(code: int, stderr: IO[bytes]) -> str:
 
 
 def _one_line(e: BaseException) -> str:
-    from sss_canonical_ros.errors import SssCanonicalError
-
     text = " ".join(str(e).split())
     return text if isinstance(e, SssCanonicalError) else f"{type(e).__name__}: {text}"
 
 
 def _run(task: InputTask, folder: Path,
          report: Callable[[dict[str, object]], None]) -> ChildResult:
-    from sss_canonical_ros.replay import ReplayIncomplete, replay
-
     last = 0.0
 
     def progress(read: int, total: int | None) -> None:
@@ -165,8 +164,6 @@ def _run(task: InputTask, folder: Path,
 
 def main(argv: list[str] | None = None) -> int:
     """The child: read the request, replay, report; exit 0 whenever a result was sent."""
-    from sss_canonical_ros.replay.signals import worker_init
-
     ap = argparse.ArgumentParser(prog="python -m sss_canonical_ros.batch.child")
     ap.add_argument("--report-fd", type=int, required=True)
     ap.add_argument("--parent", type=int, required=True)

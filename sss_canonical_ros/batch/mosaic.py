@@ -31,6 +31,7 @@ from sss_canonical_ros.mosaic.accumulate import Blend, MosaicAccumulator
 from sss_canonical_ros.mosaic.crs import Reprojection, choose_crs
 from sss_canonical_ros.mosaic.grid import MosaicError, RasterGrid
 from sss_canonical_ros.mosaic.options import MosaicOptions
+from sss_canonical_ros.mosaic.writer import write_accumulated
 
 __all__ = ["BatchMosaic", "batch_mosaic", "merge_parts", "mosaic_part", "npz_member",
            "read_crs"]
@@ -153,8 +154,6 @@ def merge_parts(parts: list[str], options: MosaicOptions, target_crs: str,
                 inputs: list[str]) -> tuple[RasterGrid, int]:
     """Merge the parts tile by tile into the GeoTIFF ``options.output``; returns its grid and
     the number of pixels with data."""
-    from sss_canonical_ros.mosaic.writer import write_accumulated
-
     out = Path(options.output)
     spool = Path(parts[0]).parent if parts else out.resolve().parent
     with MosaicAccumulator(options.resolution, np.array([-1.0, 1.0]), blend=Blend(options.blend),

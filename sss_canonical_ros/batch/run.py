@@ -29,7 +29,7 @@ from sss_canonical_ros.batch.tasks import (
 )
 from sss_canonical_ros.core.parameters import validate_parameters
 from sss_canonical_ros.errors import SssCanonicalError
-from sss_canonical_ros.io.survey import SurveySource
+from sss_canonical_ros.io.survey import Survey, SurveySource
 from sss_canonical_ros.mosaic.options import MosaicOptions
 from sss_canonical_ros.replay.signals import StopSignals
 
@@ -130,8 +130,6 @@ def _remove_partials(outdir: Path, names: Iterable[str]) -> None:
 
 def _ping_count(task: InputTask) -> int | None:
     """Pings on the input's ping topic, when its index says (bags); None otherwise."""
-    from sss_canonical_ros.io.survey import Survey
-
     try:
         with Survey(task.survey) as s:
             return s.ping_count

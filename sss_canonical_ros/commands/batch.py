@@ -10,9 +10,8 @@ import sys
 from pathlib import Path
 
 from sss_canonical_ros.batch import BatchInterrupted, BatchSummary, batch
+from sss_canonical_ros.commands.exits import EXIT_BAD_INPUT, EXIT_OK
 from sss_canonical_ros.commands.options import (
-    EXIT_BAD_INPUT,
-    EXIT_OK,
     add_mosaic_options,
     add_survey_options,
     mosaic_options_from,

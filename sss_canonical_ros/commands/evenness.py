@@ -13,6 +13,9 @@ from pathlib import Path
 
 from sss_canonical_ros.commands.options import add_survey_options, survey_source_from
 from sss_canonical_ros.commands.progress import progress_bar
+from sss_canonical_ros.evaluation.evenness import EVENNESS_JSON, evenness_figure, measure_evenness
+from sss_canonical_ros.files import PNG, check_output
+from sss_canonical_ros.render.plots import save_figure
 
 __all__ = ["add_arguments", "run"]
 
@@ -36,14 +39,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """``sss-canonical evenness``; returns the exit code."""
-    from sss_canonical_ros.evaluation.evenness import (
-        EVENNESS_JSON,
-        evenness_figure,
-        measure_evenness,
-    )
-    from sss_canonical_ros.files import PNG, check_output
-    from sss_canonical_ros.render.plots import save_figure
-
     for path, fmt in ((args.json, EVENNESS_JSON), (args.png, PNG)):
         if path is not None:
             check_output(path, args.overwrite, fmt)  # before the survey is read

@@ -17,6 +17,7 @@ from sss_canonical_ros.commands.options import add_survey_options, survey_source
 from sss_canonical_ros.commands.progress import progress_bar
 from sss_canonical_ros.core.config import LAMBERTIAN_LAWS
 from sss_canonical_ros.errors import EvaluationError
+from sss_canonical_ros.evaluation.figures import folder_pair_figure, survey_stage_figure
 from sss_canonical_ros.render.plots import save_figure
 
 __all__ = ["add_arguments", "run"]
@@ -43,8 +44,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _fig5(args: argparse.Namespace, out: Path) -> Path:
-    from sss_canonical_ros.evaluation.figures import survey_stage_figure
-
     source = survey_source_from(args)
     with progress_bar(args, "figures") as bar:
         figure = survey_stage_figure(source, args.law, args.first_ping, args.max_pings,
@@ -54,8 +53,6 @@ def _fig5(args: argparse.Namespace, out: Path) -> Path:
 
 
 def _pairs(args: argparse.Namespace, out: Path) -> Path:
-    from sss_canonical_ros.evaluation.figures import folder_pair_figure
-
     methods = args.methods.split(",") if args.methods else None
     figure, name = folder_pair_figure(args.pairs, args.pair, methods, args.scale)
     return save_figure(figure, out / f"pair_{name}.png", overwrite=args.overwrite)

@@ -13,6 +13,7 @@ from pathlib import Path
 from sss_canonical_ros.commands.options import add_xtf_pair_option, survey_source_from
 from sss_canonical_ros.commands.progress import progress_bar
 from sss_canonical_ros.errors import XtfError
+from sss_canonical_ros.io.xtf_import import import_xtf
 
 __all__ = ["add_arguments", "run"]
 
@@ -36,8 +37,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """``sss-canonical import-xtf``; returns the exit code."""
-    from sss_canonical_ros.io.xtf_import import import_xtf
-
     source = survey_source_from(args)
     try:
         with progress_bar(args, "import-xtf") as bar:

@@ -3,7 +3,7 @@
 Each subcommand module provides ``add_arguments(parser)`` and ``run(args) -> int``; it is
 imported only when its subcommand is asked for, so ``sss-canonical --help`` stays instant.
 
-Exit codes, for every subcommand (the table is options.EXIT_CODES_HELP): 0 success; 1 bad
+Exit codes, for every subcommand (the table is exits.EXIT_CODES_HELP): 0 success; 1 bad
 input, an output that cannot be written, or an incomplete read (a one-line reason on stderr,
 partial output kept valid); 2 bad command line (argparse's usage error, or no command at all);
 130, 143, 129 stopped by SIGINT (Ctrl-C), SIGTERM, SIGHUP (outputs closed and valid).
@@ -20,7 +20,7 @@ import sys
 from collections.abc import Sequence
 
 from sss_canonical_ros import __version__
-from sss_canonical_ros.commands.options import (
+from sss_canonical_ros.commands.exits import (
     EXIT_BAD_INPUT,
     EXIT_CODES_HELP,
     EXIT_INTERRUPTED,

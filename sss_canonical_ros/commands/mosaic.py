@@ -19,6 +19,7 @@ from sss_canonical_ros.commands.options import (
     survey_source_from,
 )
 from sss_canonical_ros.commands.progress import progress_bar
+from sss_canonical_ros.mosaic.run import make_mosaic
 
 __all__ = ["add_arguments", "run"]
 
@@ -44,8 +45,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """``sss-canonical mosaic``; returns the exit code (bad input raises SssCanonicalError)."""
-    from sss_canonical_ros.mosaic.run import make_mosaic
-
     source = survey_source_from(args)
     options = mosaic_options_from(args, args.output)
     with progress_bar(args, "mosaic") as bar:

@@ -1,51 +1,28 @@
-"""What every ``sss-canonical`` subcommand shares: exit codes, the survey options and the one
-:class:`~sss_canonical_ros.io.survey.SurveySource` they make, and the mosaic options.
-
-Exit codes, for every subcommand: 0 success; 1 bad input (a corrupt or truncated file, an
-unknown topic, a refused parameter, an output that cannot be written, or an incomplete read: the
-input holds fewer messages or bytes than it declares; a one-line reason on stderr, partial output
-kept valid); 2 bad command line (argparse's usage error); 130, 143, 129 stopped by SIGINT
-(Ctrl-C), SIGTERM, SIGHUP: 128 + the signal number, outputs closed and valid.
+"""The options subcommands share, and the one typed object each set of them makes: the survey
+options (``--params``, ``-p``, the topics, ``--xtf-pair``) make one
+:class:`~sss_canonical_ros.io.survey.SurveySource` (:func:`survey_source_from`), the mosaic
+options of ``mosaic`` and ``batch --mosaic`` one
+:class:`~sss_canonical_ros.mosaic.options.MosaicOptions` (:func:`mosaic_options_from`).
+The exit codes are in :mod:`.exits`.
 """
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import TYPE_CHECKING
 
-if TYPE_CHECKING:  # imported when used: ``sss-canonical --help`` loads none of the library
-    from sss_canonical_ros.io.survey import SurveySource
-    from sss_canonical_ros.mosaic.options import MosaicOptions
+from sss_canonical_ros.io.parameter_file import resolve_parameters
+from sss_canonical_ros.io.survey import SurveySource
+from sss_canonical_ros.mosaic.accumulate import DEFAULT_MAX_GAP, Blend
+from sss_canonical_ros.mosaic.options import DEFAULT_MAX_MEMORY, MosaicOptions
 
 __all__ = [
-    "EXIT_BAD_INPUT",
-    "EXIT_CODES_HELP",
-    "EXIT_HANGUP",
-    "EXIT_INTERRUPTED",
-    "EXIT_TERMINATED",
-    "EXIT_OK",
-    "EXIT_USAGE",
     "add_mosaic_options",
     "add_survey_options",
     "add_xtf_pair_option",
     "mosaic_options_from",
     "survey_source_from",
 ]
-
-EXIT_OK = 0
-EXIT_BAD_INPUT = 1
-EXIT_USAGE = 2
-EXIT_INTERRUPTED = 130  # 128 + SIGINT
-EXIT_TERMINATED = 143  # 128 + SIGTERM
-EXIT_HANGUP = 129  # 128 + SIGHUP
-#: The epilog of every subcommand's --help.
-EXIT_CODES_HELP = (
-    "Exit codes: 0 ok; 1 bad input, an output that cannot be written, or an incomplete read "
-    "(fewer messages or bytes than the input declares): a one-line reason on stderr, partial "
-    "output kept valid; 2 bad command line; 130 / 143 / 129 stopped by SIGINT / SIGTERM / "
-    "SIGHUP (outputs closed and valid)."
-)
 
 
 def add_survey_options(parser: argparse.ArgumentParser) -> None:
@@ -76,9 +53,6 @@ def survey_source_from(args: argparse.Namespace) -> SurveySource:
     when given) and the survey options of :func:`add_survey_options` (or of
     :func:`add_xtf_pair_option` alone), the parameter file and overrides read and checked here
     (ConfigError with the reason)."""
-    from sss_canonical_ros.io.parameter_file import resolve_parameters
-    from sss_canonical_ros.io.survey import SurveySource
-
     inputs = getattr(args, "inputs", None)
     if inputs is None:
         inputs = [] if getattr(args, "input", None) is None else [args.input]
@@ -93,9 +67,6 @@ def survey_source_from(args: argparse.Namespace) -> SurveySource:
 def add_mosaic_options(group: argparse._ActionsContainer, resolution_required: bool) -> None:
     """The options of a mosaic, shared by ``mosaic`` and ``batch --mosaic``: ``--resolution``,
     ``--crs``, ``--blend``, ``--weight-scale``, ``--max-gap``, ``--max-memory``."""
-    from sss_canonical_ros.mosaic.accumulate import DEFAULT_MAX_GAP, Blend
-    from sss_canonical_ros.mosaic.options import DEFAULT_MAX_MEMORY
-
     group.add_argument("--resolution", metavar="M", type=float, required=resolution_required,
                        help="mosaic pixel size, m")
     group.add_argument("--crs", metavar="CRS",
@@ -117,8 +88,6 @@ def mosaic_options_from(args: argparse.Namespace, output: Path) -> MosaicOptions
     """The one MosaicOptions of the options of :func:`add_mosaic_options` (checked where they
     are used: ``MosaicOptions.check``), for the GeoTIFF ``output``; ``args.png`` (the preview)
     and ``args.overwrite`` where the command has them."""
-    from sss_canonical_ros.mosaic.options import MosaicOptions
-
     png = getattr(args, "png", None)
     return MosaicOptions(str(output), args.resolution, args.crs, args.blend, args.weight_scale,
                          args.max_gap, args.max_memory, getattr(args, "overwrite", False),

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from sss_canonical_ros.commands.progress import progress_bar
 from sss_canonical_ros.core.config import FIXED_LAWS
+from sss_canonical_ros.render.table import fields
 from sss_canonical_ros.sim.options import ALTITUDE_PROFILES, ENCODINGS, SurveyOptions
 from sss_canonical_ros.sim.survey import simulate_survey
 from sss_canonical_ros.sim.writer import check_output_dir, write_survey
@@ -116,8 +117,6 @@ def run(args: argparse.Namespace) -> int:
         counts = write_survey(survey, out, overwrite=args.overwrite, pairs=not args.no_pairs,
                               progress=bar.advance, bin_truth=args.bin_truth)
     if not args.quiet:
-        from sss_canonical_ros.render.table import fields
-
         pairs = ", ".join(f"{m} {n}" for m, n in counts.items()) or "none"
         print("\n".join(fields([
             ("survey", f"{options.lines} lines x {options.pings} pings x 2x{options.samples} "

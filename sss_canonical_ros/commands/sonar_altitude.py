@@ -13,6 +13,14 @@ from pathlib import Path
 
 from sss_canonical_ros.commands.options import add_survey_options, survey_source_from
 from sss_canonical_ros.commands.progress import progress_bar
+from sss_canonical_ros.evaluation.altitude import (
+    ALTITUDE_CSV,
+    ALTITUDE_JSON,
+    trace_altitude,
+    trace_figure,
+)
+from sss_canonical_ros.files import PNG, check_output
+from sss_canonical_ros.render.plots import save_figure
 
 __all__ = ["add_arguments", "run"]
 
@@ -35,15 +43,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """``sss-canonical sonar-altitude``; returns the exit code."""
-    from sss_canonical_ros.evaluation.altitude import (
-        ALTITUDE_CSV,
-        ALTITUDE_JSON,
-        trace_altitude,
-        trace_figure,
-    )
-    from sss_canonical_ros.files import PNG, check_output
-    from sss_canonical_ros.render.plots import save_figure
-
     for path, fmt in ((args.csv, ALTITUDE_CSV), (args.png, PNG), (args.json, ALTITUDE_JSON)):
         if path is not None:
             check_output(path, args.overwrite, fmt)  # before the survey is read

@@ -28,6 +28,15 @@ from pathlib import Path
 
 import numpy as np
 
+from sss_canonical_ros.commands.main import main as cli_main
+from sss_canonical_ros.core import CanonicalTransform
+from sss_canonical_ros.demo.live import run_live_demo
+from sss_canonical_ros.render.mono8 import to_mono8, write_png
+from sss_canonical_ros.render.plots import canonical_panel, raw_panel, save_figure, waterfall_figure
+from sss_canonical_ros.sim import SurveyOptions, canonical_config, simulate_survey, write_survey
+from sss_canonical_ros.sim.writer import survey_parameters
+
+# Before rclpy is first imported (demo/live.py imports it when the node step runs).
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 os.environ.setdefault("ROS_DOMAIN_ID", str(random.randint(1, 100)))
 
@@ -46,16 +55,6 @@ def _say(text: str) -> None:
 def _waterfalls(survey, out: Path) -> list[Path]:
     """Raw and canonical waterfalls of line 0 as plain mono8 PNGs (one pixel per ping and
     column), and ``overview.png``: raw and cos2 as a figure with axes in metres."""
-    from sss_canonical_ros.core import CanonicalTransform
-    from sss_canonical_ros.render.mono8 import to_mono8, write_png
-    from sss_canonical_ros.render.plots import (
-        canonical_panel,
-        raw_panel,
-        save_figure,
-        waterfall_figure,
-    )
-    from sss_canonical_ros.sim import canonical_config
-
     line = survey.lines[0]
     written = [write_png(out / "waterfall_raw.png", to_mono8(line.raw), overwrite=True)]
     rows = {}
@@ -77,8 +76,6 @@ def _waterfalls(survey, out: Path) -> list[Path]:
 
 
 def _cli(*argv: str) -> int:
-    from sss_canonical_ros.commands.main import main as cli_main
-
     code = cli_main(list(argv))
     if code:
         raise SystemExit(f"demo: sss-canonical {argv[0]} failed with exit code {code}")
@@ -104,9 +101,6 @@ def prepare_out(out: Path) -> None:
 
 def _live(survey, out: Path, quick: bool) -> None:
     """Step 3: line 0 played into the live node over DDS; SystemExit if it lost pings."""
-    from sss_canonical_ros.demo.live import run_live_demo
-    from sss_canonical_ros.sim.writer import survey_parameters
-
     line = survey.lines[0]
     rate = 50.0
     n_live = min(line.raw.shape[0], 400 if not quick else 200)
@@ -146,8 +140,6 @@ def _offline(sample: Path, out: Path) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the demo; returns the exit code."""
-    from sss_canonical_ros.sim import SurveyOptions, simulate_survey, write_survey
-
     ap = argparse.ArgumentParser(prog="python -m sss_canonical_ros.demo.make", description=__doc__)
     ap.add_argument("--out", type=Path, default=Path("out"), help="output folder (rewritten)")
     ap.add_argument("--quick", action="store_true", help="a smaller survey, for a smoke run")

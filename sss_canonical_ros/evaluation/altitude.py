@@ -30,6 +30,8 @@ from sss_canonical_ros.core.enums import AltitudeSource
 from sss_canonical_ros.errors import SssCanonicalError
 from sss_canonical_ros.files import FileFormat, FileKind, write_whole
 from sss_canonical_ros.io.survey import Survey, SurveySource
+from sss_canonical_ros.render.plots import Series, line_figure
+from sss_canonical_ros.render.table import fields, table
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -90,8 +92,6 @@ class AltitudeTrace:
 
     def lines(self) -> list[str]:
         """The summary printed by the command: the run, then the errors as a table."""
-        from sss_canonical_ros.render.table import fields, table
-
         s = self.summary()
         reasons = ", ".join(f"{k} {v}" for k, v in Counter(self.reason).items())
         out = fields([
@@ -168,8 +168,6 @@ def trace_altitude(
 
 def trace_figure(trace: AltitudeTrace) -> Figure:
     """Recorded and sonar altitude over ping number."""
-    from sss_canonical_ros.render.plots import Series, line_figure
-
     s = trace.summary()
     pings = np.arange(len(trace.estimate), dtype=float)
     title = "Altitude: recorded, and from the sonar's first seafloor return"

@@ -30,6 +30,8 @@ from sss_canonical_ros.core.pipeline import TransformSet
 from sss_canonical_ros.errors import SssCanonicalError
 from sss_canonical_ros.files import FileFormat, FileKind, write_whole
 from sss_canonical_ros.io.survey import Survey, SurveyPing, SurveySource
+from sss_canonical_ros.render.plots import Series, line_figure
+from sss_canonical_ros.render.table import fields, table
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -114,8 +116,6 @@ class EvennessReport:
 
     def lines(self) -> list[str]:
         """The summary and table printed by the command."""
-        from sss_canonical_ros.render.table import fields, table
-
         edges = self.angle_edges_deg
         skipped = sum(self.skipped.values())
         reasons = ", ".join(f"{k} {v}" for k, v in self.skipped.items() if v)
@@ -252,8 +252,6 @@ def measure_evenness(
 
 def evenness_figure(report: EvennessReport) -> Figure:
     """Mean canonical intensity per incidence bin / the law's mean, one line per law."""
-    from sss_canonical_ros.render.plots import Series, line_figure
-
     edges = np.asarray(report.angle_edges_deg)
     centres = 0.5 * (edges[:-1] + edges[1:])
     series = []

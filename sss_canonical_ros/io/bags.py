@@ -64,7 +64,8 @@ from typing import Any
 
 import numpy as np
 
-from sss_canonical_ros.errors import BagError
+from sss_canonical_ros.errors import BagError, SssCanonicalError
+from sss_canonical_ros.files import check_regular_input
 
 __all__ = [
     "BagMessage",
@@ -585,9 +586,6 @@ def _check_readable(path: Path) -> None:
     """Refuse, without opening them, inputs that would block or never end: a FIFO, a device
     or socket as the bag or as any file of a bag folder (``metadata.yaml`` a symlink to
     ``/dev/zero``), and a ``metadata.yaml`` beyond :data:`MAX_METADATA_BYTES`."""
-    from sss_canonical_ros.errors import SssCanonicalError
-    from sss_canonical_ros.files import check_regular_input
-
     try:
         if not path.is_dir():
             check_regular_input(path, "bag")

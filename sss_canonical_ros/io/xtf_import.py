@@ -37,7 +37,6 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 import yaml
@@ -45,7 +44,10 @@ import yaml
 from sss_canonical_ros.core.pose import angles_to_quaternion
 from sss_canonical_ros.errors import PingFormatError, SssCanonicalError, XtfError
 from sss_canonical_ros.files import FileFormat, FileKind, check_output, write_whole
+from sss_canonical_ros.io.bags import BagWriter
+from sss_canonical_ros.io.navigation import UtmProjector, xtf_pose
 from sss_canonical_ros.io.pings import ping_encoding, ping_image_fields
+from sss_canonical_ros.io.sonar_metadata import SONAR_KEY, sonar_metadata_text
 from sss_canonical_ros.io.survey import (
     DEFAULT_ALTITUDE_TOPIC,
     DEFAULT_PING_TOPIC,
@@ -53,10 +55,7 @@ from sss_canonical_ros.io.survey import (
     SurveySource,
     ns_to_seconds,
 )
-
-if TYPE_CHECKING:  # rosbags loads only when a bag is written
-    from sss_canonical_ros.io.bags import BagWriter
-    from sss_canonical_ros.io.xtf import XtfHeader, XtfPing
+from sss_canonical_ros.io.xtf import XtfHeader, XtfPing, read_xtf, read_xtf_header
 
 __all__ = ["PARAMETER_FILE", "POSE_TOPIC", "XtfImportSummary", "import_xtf", "params_path_for",
            "xtf_encoding"]
@@ -127,16 +126,12 @@ class _Writer:
     """The pings of one XTF channel pair into an open bag, counted in the summary."""
 
     def __init__(self, bag: BagWriter, summary: XtfImportSummary) -> None:
-        from sss_canonical_ros.io.navigation import UtmProjector
-
         self.bag, self.summary = bag, summary
         self.first: XtfPing | None = None
         self.encoding = ""
         self.projector = UtmProjector()
 
     def add(self, ping: XtfPing) -> None:
-        from sss_canonical_ros.io.navigation import xtf_pose
-
         s, bag = self.summary, self.bag
         if not ping.ok:  # skipped and counted; the pings after it are imported
             s.bad += 1
@@ -161,8 +156,6 @@ class _Writer:
 
     def sonar(self, header: XtfHeader, pair: int, name: str) -> dict[str, float | str]:
         """What the bag records of its sonar (the first ping's, the header's geometry)."""
-        from sss_canonical_ros.io.sonar_metadata import SONAR_KEY, sonar_metadata_text
-
         assert self.first is not None
         geometry = header.geometry(pair) if 0 <= pair < len(header.pairs) else {}
         sonar: dict[str, float | str] = {
@@ -189,9 +182,6 @@ def import_xtf(
     and the XtfError is raised with the summary in its ``summary`` attribute.
     ``progress(pings written, None)`` is called after each ping.
     """
-    from sss_canonical_ros.io.bags import BagWriter
-    from sss_canonical_ros.io.xtf import read_xtf, read_xtf_header
-
     source = SurveySource.of(source)
     xtf, output = source.path, Path(output)
     params_path = params_path_for(output)

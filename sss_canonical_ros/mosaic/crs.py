@@ -26,6 +26,7 @@ import numpy as np
 
 from sss_canonical_ros.io.survey import Survey, SurveySource
 from sss_canonical_ros.mosaic.grid import MosaicError
+from sss_canonical_ros.mosaic.writer import parse_crs
 
 __all__ = ["Reprojection", "choose_crs", "survey_crs"]
 
@@ -81,8 +82,6 @@ def choose_crs(named: Sequence[tuple[str, str]], given: str | None = None) -> st
     """The CRS to mosaic in: ``given`` (MosaicError when pyproj does not know it), else the
     one CRS of the ``(input name, CRS)`` (an empty CRS: no pose; MosaicError when they differ,
     naming each input's)."""
-    from sss_canonical_ros.mosaic.writer import parse_crs
-
     if given:
         if parse_crs(given) is None:
             raise MosaicError(f"--crs {given!r} is not a CRS pyproj knows")

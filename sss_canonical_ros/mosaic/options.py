@@ -19,6 +19,7 @@ from pathlib import Path
 from sss_canonical_ros.files import GEOTIFF, PNG, check_output, check_writable_folder
 from sss_canonical_ros.mosaic.accumulate import DEFAULT_MAX_GAP, Blend
 from sss_canonical_ros.mosaic.grid import MosaicError
+from sss_canonical_ros.mosaic.writer import parse_crs
 
 __all__ = ["DEFAULT_MAX_MEMORY", "MosaicOptions"]
 
@@ -45,8 +46,6 @@ class MosaicOptions:
 
     def check(self) -> None:
         """A bad option or output: MosaicError with the reason, before anything runs."""
-        from sss_canonical_ros.mosaic.writer import parse_crs
-
         if not (math.isfinite(self.resolution) and self.resolution > 0):
             raise MosaicError(f"--resolution must be a positive number of metres, got "
                               f"{self.resolution}")

@@ -24,6 +24,7 @@ from sss_canonical_ros.mosaic.accumulate import Blend, MosaicAccumulator
 from sss_canonical_ros.mosaic.crs import Reprojection, choose_crs, survey_crs
 from sss_canonical_ros.mosaic.grid import MosaicError
 from sss_canonical_ros.mosaic.options import MosaicOptions
+from sss_canonical_ros.mosaic.preview import write_preview
 from sss_canonical_ros.mosaic.writer import parse_crs, write_accumulated
 from sss_canonical_ros.replay.stream import StreamCounts, canonical_batches
 
@@ -126,8 +127,6 @@ def make_mosaic(source: SurveySource, options: MosaicOptions,
     if placement.fault:
         raise MosaicError(f"{placement.fault} (the mosaic {out} holds what was read before it)")
     if options.png is not None:
-        from sss_canonical_ros.mosaic.preview import write_preview
-
         write_preview(out, options.png, overwrite=options.overwrite,
                       title=f"{out.name}: {options.resolution:g} m, {target or 'local'}")
     summary.seconds = time.perf_counter() - start

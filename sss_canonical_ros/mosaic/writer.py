@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from sss_canonical_ros.files import GEOTIFF, check_writable_folder, whole_file
 from sss_canonical_ros.mosaic.grid import MosaicError, RasterGrid
 
 if TYPE_CHECKING:
@@ -71,8 +72,6 @@ def write_geotiff(
     from rasterio.enums import Resampling
     from rasterio.transform import Affine
     from rasterio.windows import Window
-
-    from sss_canonical_ros.files import GEOTIFF, check_writable_folder, whole_file
 
     path = Path(path)
     t = grid.lattice.tile

@@ -15,6 +15,8 @@ from typing import BinaryIO
 
 import numpy as np
 
+from sss_canonical_ros.files import PNG, PNG_SOFTWARE, check_output, write_whole
+
 __all__ = ["display_limits", "to_mono8", "write_png", "write_png_rows"]
 
 
@@ -75,8 +77,6 @@ def write_png(path: str | Path, image: np.ndarray, overwrite: bool = False) -> P
     from PIL import Image  # Pillow is needed only for pictures
     from PIL.PngImagePlugin import PngInfo
 
-    from sss_canonical_ros.files import PNG, PNG_SOFTWARE, check_output, write_whole
-
     path = Path(path)
     check_output(path, overwrite, PNG)
     image = np.ascontiguousarray(image, dtype=np.uint8)
@@ -105,8 +105,6 @@ def write_png_rows(path: str | Path, blocks: Iterable[np.ndarray], height: int, 
     Pillow's adaptive filtering gives, at a fifth of the time. Like :func:`write_png` it is
     written whole or not at all and carries the package's ``Software`` text chunk.
     """
-    from sss_canonical_ros.files import PNG, PNG_SOFTWARE, check_output, write_whole
-
     path = Path(path)
     check_output(path, overwrite, PNG)
     if height < 1 or width < 1:

@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from sss_canonical_ros.errors import SssCanonicalError
+from sss_canonical_ros.files import PNG, PNG_SOFTWARE, check_output, write_whole
 from sss_canonical_ros.render.mono8 import display_limits
 
 if TYPE_CHECKING:
@@ -132,8 +133,6 @@ def _figure(width_in: float, height_in: float) -> Figure:
 def save_figure(fig: Figure, path: str | Path, overwrite: bool = False) -> Path:
     """Write ``fig`` as a PNG at :data:`DPI`, whole or not at all; refuse to overwrite unless
     asked, and even then replace only a PNG this package wrote (sss_canonical_ros.files)."""
-    from sss_canonical_ros.files import PNG, PNG_SOFTWARE, check_output, write_whole
-
     path = Path(path)
     check_output(path, overwrite, PNG)  # before a folder is made for it
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -15,7 +15,14 @@ from typing import TYPE_CHECKING, BinaryIO
 import numpy as np
 
 from sss_canonical_ros.errors import SssCanonicalError, os_error_line
-from sss_canonical_ros.files import FileFormat, FileKind
+from sss_canonical_ros.files import (
+    PNG,
+    FileFormat,
+    FileKind,
+    check_output,
+    check_writable_folder,
+    write_whole,
+)
 from sss_canonical_ros.replay.summary import ReplaySummary
 
 if TYPE_CHECKING:
@@ -170,7 +177,6 @@ def check_paths(source: Path, output: Path, files: Sequence[Path | None], overwr
     """Every output checked before anything is read or written: none is the input, none may
     clobber what the user has (io/bags.py, sss_canonical_ros.files say what ``--overwrite``
     may replace), and each folder they go to takes a new file."""
-    from sss_canonical_ros.files import PNG, check_output, check_writable_folder
     from sss_canonical_ros.io.bags import check_overwritable
 
     if not source.exists():
@@ -238,8 +244,6 @@ def write_npz(path: Path, pipe: BatchWriter, values: Mapping, overwrite: bool) -
                     spool.copy_to(entry)  # type: ignore[arg-type]
             for name, array in arrays.items():
                 _npy_entry(zf, name, array)
-
-    from sss_canonical_ros.files import write_whole
 
     # Whole or not at all: a full disk leaves no 0-byte or half NPZ.
     write_whole(path, write, REPLAY_NPZ, overwrite)

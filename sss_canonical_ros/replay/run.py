@@ -8,19 +8,16 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from sss_canonical_ros.core.altitude import FUTURE_TOLERANCE
 from sss_canonical_ros.core.parameters import validate_parameters
 from sss_canonical_ros.errors import SssCanonicalError
+from sss_canonical_ros.io.bags import BagWriter
 from sss_canonical_ros.io.survey import Survey, SurveyPing, SurveySource
 from sss_canonical_ros.replay.batches import BatchWriter
 from sss_canonical_ros.replay.outputs import check_paths, write_files
 from sss_canonical_ros.replay.signals import StopSignals
 from sss_canonical_ros.replay.summary import ReplayIncomplete, ReplayInterrupted, ReplaySummary
-
-if TYPE_CHECKING:
-    from sss_canonical_ros.io.bags import BagWriter
 
 __all__ = ["replay"]
 
@@ -29,8 +26,6 @@ __all__ = ["replay"]
 def _bag(output: Path, overwrite: bool, summary: ReplaySummary) -> Iterator[BagWriter]:
     """The output bag, open; a bag that cannot be closed (a full disk: left partial, marked
     INCOMPLETE by io/bags.py) is told in the summary, not raised past the other outputs."""
-    from sss_canonical_ros.io.bags import BagWriter
-
     bag = BagWriter(output, overwrite=overwrite)
     bag.open()
     try:
