@@ -79,6 +79,7 @@ class FileKind(str, enum.Enum):
     JSON = "json"  # an object holding the keys of its marks
     CSV = "csv"  # a header row holding the columns of its marks
     TEXT = "text"  # a first line starting with its one mark
+    FOLDER = "folder"  # a folder of outputs (a bag): its format's ``replaceable`` says
 
 
 @dataclass(frozen=True)
@@ -87,13 +88,16 @@ class FileFormat:
 
     ``marks``: the arrays (NPZ), keys (JSON), header columns (CSV) or first-line prefix (TEXT)
     every such file of the package holds; ``name`` says what it is in a refusal; ``also``:
-    other layouts of the same output (a file of any of them is the package's).
+    other layouts of the same output (a file of any of them is the package's);
+    ``replaceable``: for a FOLDER, raises with the reason unless the existing folder is one
+    the package may replace (io/bags.py ``check_overwritable`` for a bag).
     """
 
     kind: FileKind
     marks: tuple[str, ...] = ()
     name: str = ""
     also: tuple[FileFormat, ...] = ()
+    replaceable: Callable[[Path], None] | None = None
 
     def __str__(self) -> str:
         return self.name or self.kind.value.upper()
@@ -224,6 +228,10 @@ def check_output(path: str | Path, overwrite: bool, fmt: FileFormat,
         return
     if not overwrite:
         raise error(f"{path} exists; refusing to overwrite it (use --overwrite)")
+    if fmt.kind is FileKind.FOLDER:
+        assert fmt.replaceable is not None, "a FOLDER format says what it may replace"
+        fmt.replaceable(path)  # raises its own error, with the reason
+        return
     refuse = f"refusing to replace {path} for --overwrite"
     if path.is_symlink() or not path.is_file():
         raise error(f"{path} is not a regular file; {refuse}")

@@ -65,9 +65,10 @@ from typing import Any
 import numpy as np
 
 from sss_canonical_ros.errors import BagError, SssCanonicalError
-from sss_canonical_ros.files import check_regular_input
+from sss_canonical_ros.files import FileFormat, FileKind, check_output, check_regular_input
 
 __all__ = [
+    "BAG_FOLDER",
     "BagMessage",
     "BagReader",
     "BagWriter",
@@ -161,6 +162,10 @@ def _is_rosbag2_metadata(path: Path) -> bool:
     return b"rosbag2_bagfile_information" in head
 
 
+#: A bag folder, as ``--overwrite`` knows one it may replace (:func:`check_overwritable`).
+BAG_FOLDER = FileFormat(FileKind.FOLDER, name="bag folder", replaceable=check_overwritable)
+
+
 def _remove_for_overwrite(path: Path) -> None:
     check_overwritable(path)
     shutil.rmtree(path)
@@ -184,9 +189,8 @@ class BagWriter:
         extra_types: Mapping[str, str] | None = None,
     ) -> None:
         self.path = Path(path)
+        check_output(self.path, overwrite, BAG_FOLDER, BagError)
         if self.path.exists() or self.path.is_symlink():
-            if not overwrite:
-                raise BagError(f"{self.path} exists; refusing to overwrite it (use --overwrite)")
             _remove_for_overwrite(self.path)
         self._store = _typestore(extra_types)
         self._writer: Any = None  # rosbags' Writer, once open

@@ -177,7 +177,7 @@ def check_paths(source: Path, output: Path, files: Sequence[Path | None], overwr
     """Every output checked before anything is read or written: none is the input, none may
     clobber what the user has (io/bags.py, sss_canonical_ros.files say what ``--overwrite``
     may replace), and each folder they go to takes a new file."""
-    from sss_canonical_ros.io.bags import check_overwritable
+    from sss_canonical_ros.io.bags import BAG_FOLDER
 
     if not source.exists():
         raise SssCanonicalError(f"{source} does not exist")
@@ -190,10 +190,7 @@ def check_paths(source: Path, output: Path, files: Sequence[Path | None], overwr
     resolved = [t.resolve() for t in targets]
     if len(set(resolved)) != len(resolved):
         raise SssCanonicalError("the output bag, --png, --png-raw, --npz and --figure must differ")
-    if output.exists() or output.is_symlink():
-        if not overwrite:
-            raise SssCanonicalError(f"{output} exists; refusing to overwrite it (use --overwrite)")
-        check_overwritable(output)
+    check_output(output, overwrite, BAG_FOLDER)
     check_writable_folder(output.resolve().parent, f"the output bag {output.name}")
     for f in files:
         if f is None:
