@@ -162,8 +162,8 @@ def test_bad_input_is_skipped_and_counted() -> None:
                                 cfg.replace(ground_resolution=0.2))
         assert expected.shape == (N,)
         np.testing.assert_array_equal(image_array(canonical_at(coarse))[0], expected)
-        wait_for(executor, lambda: stamp_of(probe.waterfalls[-1]) == coarse, 5.0,
-                 "the waterfall of the new grid")
+        wait_for(executor, lambda: probe.waterfalls and stamp_of(probe.waterfalls[-1]) == coarse,
+                 5.0, "the waterfall of the new grid")
         picture = image_array(probe.waterfalls[-1])
         assert picture.shape == (4, N)
         assert np.all(picture[1:] == 0)  # only one ping on the new grid so far
