@@ -18,6 +18,7 @@ from sss_canonical_ros.core.enums import PingStatus
 from sss_canonical_ros.core.pipeline import PingPipeline
 from sss_canonical_ros.errors import GridError
 from sss_canonical_ros.io.canonical import StreamCounts, canonical_chunks
+from sss_canonical_ros.io.survey import SurveySource
 from sss_canonical_ros.replay import replay
 
 
@@ -100,9 +101,9 @@ def test_the_replay_and_the_canonical_reader_cut_the_same_chunks(tmp_path):
         msgs[i] = image_msg(rows[i][100:700], int(s.ping_stamps[i]), "mono8", False)
     bag = write_bag(tmp_path / "in", survey_messages(s, msgs, "sensor_msgs/msg/Image"))
     params = {"slant_resolution": 0.05, "ground_resolution": 0.05}
-    summary = replay(bag, tmp_path / "out", params=params, npz=tmp_path / "c.npz")
+    summary = replay(SurveySource(bag, params), tmp_path / "out", npz=tmp_path / "c.npz")
     counts = StreamCounts()
-    chunks = list(canonical_chunks(bag, params, counts=counts))
+    chunks = list(canonical_chunks(SurveySource(bag, params), counts=counts))
     assert summary.skipped[PingStatus.OVERSIZED_GRID] == 1
     assert counts.skipped == {k: v for k, v in summary.skipped.items() if v}
     assert counts.pings_transformed == summary.pings_written == 40 - sum(summary.skipped.values())

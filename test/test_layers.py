@@ -26,30 +26,6 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "sss_canonical_ros"
 NAME = "sss_canonical_ros"
 
-#: Import edges known to break a rule, each with the work that removes it. The lead deletes a
-#: line when that work is merged (the test then says the entry is stale).
-KNOWN_CYCLE_EDGES = {
-    # Owner h19a (library code out of commands/): make_mosaic moves to mosaic/.
-    ("sss_canonical_ros.batch.mosaic", "sss_canonical_ros.commands.mosaic"),
-    # Owner h19a (batch/ rewritten): batch/tasks.py <-> batch/child.py.
-    ("sss_canonical_ros.batch.tasks", "sss_canonical_ros.batch.child"),
-}
-#: Modules whose function-level imports of the package are being rewritten elsewhere.
-PENDING_FUNCTION_IMPORTERS = (
-    # Owner h19a: commands/ becomes the command line only (library code moves down), batch/
-    # and demo/make.py are rewritten; their imports are hoisted there.
-    "sss_canonical_ros.commands.",
-    "sss_canonical_ros.batch.",
-    "sss_canonical_ros.demo.make",
-)
-#: Owner h19a: io/files.py moves out of io/ (to sss_canonical_ros/files.py); its importers
-#: import it at module level once it has moved.
-PENDING_FUNCTION_IMPORTS = ("sss_canonical_ros.io.files",)
-#: Owner h19a: these are being split (replay/run.py:replay, commands/*, batch/run.py).
-PENDING_LONG_FUNCTIONS = {
-    "replay/run.py:replay", "commands/import_xtf.py:import_xtf", "batch/run.py:_run",
-    "batch/run.py:_mosaic", "commands/mosaic.py:make_mosaic",
-}
 MAX_FUNCTION_LINES = 70
 
 
@@ -173,16 +149,13 @@ def test_the_cycle_finder_finds_a_cycle_through_a_function_level_import(tmp_path
 
 def test_no_module_is_part_of_an_import_cycle():
     edges = {(a, b) for a, b, _, _ in internal_imports()}
-    stale = KNOWN_CYCLE_EDGES - edges
-    assert not stale, f"known edges gone (delete them from KNOWN_CYCLE_EDGES): {stale}"
-    assert cycles(edges - KNOWN_CYCLE_EDGES) == []
+    assert cycles(edges) == []
 
 
 def test_the_package_imports_its_own_modules_at_module_level():
     inside = sorted(
         f"{a} -> {b} (line {line})" for a, b, where, line in internal_imports()
-        if where == "function" and not a.startswith(PENDING_FUNCTION_IMPORTERS)
-        and b not in PENDING_FUNCTION_IMPORTS)
+        if where == "function")
     assert inside == [], ("a function-level import of the package's own module (an optional "
                           "dependency is imported inside the module that needs it):\n"
                           + "\n".join(inside))
@@ -226,6 +199,6 @@ def test_no_function_is_longer_than_70_lines():
             if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
                 lines = node.end_lineno - node.lineno + 1
                 where = f"{path.relative_to(PACKAGE).as_posix()}:{node.name}"
-                if lines > MAX_FUNCTION_LINES and where not in PENDING_LONG_FUNCTIONS:
+                if lines > MAX_FUNCTION_LINES:
                     long.append(f"{where} ({lines} lines)")
     assert long == []

@@ -10,8 +10,8 @@ import pytest
 import yaml
 
 from sss_canonical_ros.commands.main import main
-from sss_canonical_ros.commands.mosaic import Reprojection
 from sss_canonical_ros.io.canonical import canonical_chunks
+from sss_canonical_ros.mosaic.crs import Reprojection
 from sss_canonical_ros.sim.crossing import (
     crossing_parameters,
     simulate_crossing,

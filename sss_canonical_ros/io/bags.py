@@ -65,8 +65,10 @@ from typing import Any
 import numpy as np
 
 from sss_canonical_ros.errors import BagError, SssCanonicalError, os_error_line
+from sss_canonical_ros.files import FileFormat, FileKind, check_output, check_regular_input
 
 __all__ = [
+    "BAG_FOLDER",
     "BagMessage",
     "BagReader",
     "BagWriter",
@@ -160,6 +162,10 @@ def _is_rosbag2_metadata(path: Path) -> bool:
     return b"rosbag2_bagfile_information" in head
 
 
+#: A bag folder, as ``--overwrite`` knows one it may replace (:func:`check_overwritable`).
+BAG_FOLDER = FileFormat(FileKind.FOLDER, name="bag folder", replaceable=check_overwritable)
+
+
 def _remove_for_overwrite(path: Path) -> None:
     check_overwritable(path)
     shutil.rmtree(path)
@@ -183,9 +189,8 @@ class BagWriter:
         extra_types: Mapping[str, str] | None = None,
     ) -> None:
         self.path = Path(path)
+        check_output(self.path, overwrite, BAG_FOLDER, BagError)
         if self.path.exists() or self.path.is_symlink():
-            if not overwrite:
-                raise BagError(f"{self.path} exists; refusing to overwrite it (use --overwrite)")
             _remove_for_overwrite(self.path)
         self._store = _typestore(extra_types)
         self._writer: Any = None  # rosbags' Writer, once open
@@ -584,8 +589,6 @@ def _check_readable(path: Path) -> None:
     """Refuse, without opening them, inputs that would block or never end: a FIFO, a device
     or socket as the bag or as any file of a bag folder (``metadata.yaml`` a symlink to
     ``/dev/zero``), and a ``metadata.yaml`` beyond :data:`MAX_METADATA_BYTES`."""
-    from sss_canonical_ros.io.files import check_regular_input
-
     try:
         if not path.is_dir():
             check_regular_input(path, "bag")

@@ -11,7 +11,7 @@ of pings that would make the ground grid too large. So a mosaic shows the rows `
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -22,7 +22,7 @@ from sss_canonical_ros.core.config import CanonicalConfig
 from sss_canonical_ros.core.enums import PingStatus
 from sss_canonical_ros.core.geometry import GroundGrid
 from sss_canonical_ros.errors import GridError, SssCanonicalError
-from sss_canonical_ros.io.survey import Survey, SurveyPing
+from sss_canonical_ros.io.survey import Survey, SurveyPing, SurveySource
 
 __all__ = ["CanonicalChunk", "StreamCounts", "canonical_chunks"]
 
@@ -63,24 +63,20 @@ class StreamCounts:
 
 
 def canonical_chunks(
-    path: str | Path,
-    params: Mapping[str, object] | None = None,
+    source: SurveySource | str | Path,
     *,
-    ping_topic: str | None = None,
-    altitude_topic: str | None = None,
-    xtf_pair: int = 0,
     counts: StreamCounts | None = None,
     progress: Callable[[int], None] | None = None,
     chunk: int = CHUNK,
 ) -> Iterator[CanonicalChunk]:
-    """The canonical chunks of one input, in order (module docstring); ``chunk`` pings at most
-    in each.
+    """The canonical chunks of one input (``source``: how to read it), in order (module
+    docstring); ``chunk`` pings at most in each.
 
     ``counts`` (when given) is filled as the input is read; ``progress(1)`` after each ping
     read. Bad input raises SssCanonicalError after the chunks read before the fault.
     """
     counts = counts if counts is not None else StreamCounts()
-    with Survey(path, ping_topic, altitude_topic, params, xtf_pair=xtf_pair) as survey:
+    with Survey(source) as survey:
         counts.describe = survey.describe()
 
         def refused(pings: int, error: GridError) -> None:  # the replayer's: counted

@@ -16,12 +16,21 @@ import numpy as np
 
 from sss_canonical_ros.core.geometry import GroundGrid
 from sss_canonical_ros.errors import SssCanonicalError, os_error_line
-from sss_canonical_ros.io.bags import check_overwritable
+from sss_canonical_ros.files import (
+    PNG,
+    FileFormat,
+    FileKind,
+    check_output,
+    check_writable_folder,
+    write_whole,
+)
+from sss_canonical_ros.io.bags import BAG_FOLDER
 from sss_canonical_ros.render.mono8 import display_limits, to_mono8, write_png_rows
 from sss_canonical_ros.render.plots import canonical_panel, raw_panel, save_figure, waterfall_figure
 from sss_canonical_ros.replay.summary import ReplaySummary
 
 __all__ = [
+    "REPLAY_NPZ",
     "Columns",
     "RowSpool",
     "SpooledRows",
@@ -31,6 +40,9 @@ __all__ = [
     "write_figure",
     "write_files",
 ]
+
+#: ``replay --npz``, as ``--overwrite`` knows one this package wrote (every one holds these).
+REPLAY_NPZ = FileFormat(FileKind.NPZ, ("canonical", "params"), "NPZ")
 
 
 class RowSpool:
@@ -177,10 +189,8 @@ def waterfall_picture(rows: np.ndarray, width: int | None = None, block: int = 1
 
 def check_paths(source: Path, output: Path, files: Sequence[Path | None], overwrite: bool) -> None:
     """Every output checked before anything is read or written: none is the input, none may
-    clobber what the user has (io/bags.py, io/files.py say what ``--overwrite`` may replace),
-    and each folder they go to takes a new file."""
-    from sss_canonical_ros.io.files import check_replaceable, check_writable_folder
-
+    clobber what the user has (io/bags.py, sss_canonical_ros.files say what ``--overwrite``
+    may replace), and each folder they go to takes a new file."""
     if not source.exists():
         raise SssCanonicalError(f"{source} does not exist")
     src = source.resolve()
@@ -192,18 +202,12 @@ def check_paths(source: Path, output: Path, files: Sequence[Path | None], overwr
     resolved = [t.resolve() for t in targets]
     if len(set(resolved)) != len(resolved):
         raise SssCanonicalError("the output bag, --png, --png-raw, --npz and --figure must differ")
-    if output.exists() or output.is_symlink():
-        if not overwrite:
-            raise SssCanonicalError(f"{output} exists; refusing to overwrite it (use --overwrite)")
-        check_overwritable(output)
+    check_output(output, overwrite, BAG_FOLDER)
     check_writable_folder(output.resolve().parent, f"the output bag {output.name}")
     for f in files:
         if f is None:
             continue
-        if f.exists() or f.is_symlink():
-            if not overwrite:
-                raise SssCanonicalError(f"{f} exists; refusing to overwrite it (use --overwrite)")
-            check_replaceable(f, "npz" if f.suffix.lower() == ".npz" else "png")
+        check_output(f, overwrite, REPLAY_NPZ if f.suffix.lower() == ".npz" else PNG)
         check_writable_folder(f.resolve().parent, f.name)
 
 
@@ -250,10 +254,8 @@ def write_npz(path: Path, pipe: SpooledRows, values: Mapping, overwrite: bool) -
             for name, array in arrays.items():
                 _npy_entry(zf, name, array)
 
-    from sss_canonical_ros.io.files import write_whole
-
     # Whole or not at all: a full disk leaves no 0-byte or half NPZ.
-    write_whole(path, write, overwrite)
+    write_whole(path, write, REPLAY_NPZ, overwrite)
 
 
 def write_files(pipe: SpooledRows, summary: ReplaySummary, values: Mapping, png: Path | None,
