@@ -111,8 +111,8 @@ def test_reader_errors(tmp_path):
     with pytest.raises(BagError, match="does not exist"), open_bag(tmp_path / "none"):
         pass
     (tmp_path / "x.bag2").write_text("")
-    with pytest.raises(BagError, match="neither"), open_bag(tmp_path / "x.bag2"):
+    with pytest.raises(BagError, match="matches no known format"), open_bag(tmp_path / "x.bag2"):
         pass
     (tmp_path / "empty").mkdir()
-    with pytest.raises(BagError, match="cannot open bag"), open_bag(tmp_path / "empty"):
+    with pytest.raises(BagError, match="without metadata.yaml"), open_bag(tmp_path / "empty"):
         pass

@@ -19,7 +19,8 @@ from sss_canonical_ros.sim import SurveyOptions, simulate_survey, write_survey
 TINY = ["--lines", "3", "--pings", "240", "--samples", "512", "--range", "30",
         "--line-spacing", "15", "--altitudes", "4,6,8", "--blocks", "10", "--seed", "2"]
 PAIR_KEYS = {"name", "turned", "correlation", "chi_square", "kl_divergence", "sift", "orb"}
-SUMMARY_KEYS = {"n_pairs", "protocol", "histogram", "representation", "n_turned",
+SUMMARY_KEYS = {"n_pairs", "protocol", "histogram", "correlation_patches", "representation",
+                "n_turned",
                 "correlation_mean", "chi_square_mean", "kl_divergence_mean",
                 "sift_accuracy", "orb_accuracy"}
 METRICS = ("correlation", "chi_square", "kl_divergence", "sift", "orb")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -13,7 +14,13 @@ from sss_canonical_ros.commands.main import main
 from sss_canonical_ros.errors import EvaluationError
 from sss_canonical_ros.evaluation import PatchPair, load_pair, save_pair
 from sss_canonical_ros.evaluation.descriptors import opencv_available
-from sss_canonical_ros.evaluation.metrics import chi_square_alt, kl_div_opencv, opencv_histogram
+from sss_canonical_ros.evaluation.metrics import (
+    chi_square_alt,
+    common_width_correlation,
+    correlation,
+    kl_div_opencv,
+    opencv_histogram,
+)
 from sss_canonical_ros.evaluation.orientation import (
     keypoint_rotation_deg,
     orient_pair,
@@ -21,7 +28,12 @@ from sss_canonical_ros.evaluation.orientation import (
     transform_rotation_deg,
     turn_patch,
 )
-from sss_canonical_ros.evaluation.protocol import HistogramPixels, Protocol, to_8bit
+from sss_canonical_ros.evaluation.protocol import (
+    CorrelationPatches,
+    HistogramPixels,
+    Protocol,
+    to_8bit,
+)
 from sss_canonical_ros.evaluation.report import EvaluationOptions, evaluate_pairs, score_pair
 from sss_canonical_ros.sim import SurveyOptions, simulate_survey
 from sss_canonical_ros.sim.pairs import survey_pairs
@@ -197,7 +209,8 @@ def test_pair_files_keep_transforms_lines_and_representation(tmp_path):
 
 @pytest.mark.parametrize("protocol", list(Protocol))
 def test_turned_pairs_score_as_the_upright_ones(sim_pairs, protocol):
-    options = EvaluationOptions(protocol)
+    # The correlation of the turned patches: what legacy does, and the paper protocol's option.
+    options = EvaluationOptions(protocol, correlation=CorrelationPatches.TURNED)
     for method in ("raw", "cos2"):
         kind = "raw" if method == "raw" else "canonical"
         upright = evaluate_pairs(method, sim_pairs[method], None, options, kind)
@@ -232,23 +245,89 @@ def test_paper_protocol_clips_raw_and_canonical_differently(sim_pairs):
     assert a.chi_square != b.chi_square
     with pytest.raises(EvaluationError, match="positive"):
         EvaluationOptions(clip_raw=0.0)
-    every = EvaluationOptions(histogram=HistogramPixels.PATCH)
-    whole = score_pair(name, pair, False, every)
-    first = score_pair(name, pair, False)
-    assert whole.chi_square > first.chi_square  # counts of every pixel, not one row
+    first = EvaluationOptions(histogram=HistogramPixels.FIRST_ROW)
+    assert EvaluationOptions().histogram is HistogramPixels.PATCH  # the default
+    row = score_pair(name, pair, False, first)
+    whole = score_pair(name, pair, False)
+    assert row.chi_square > 1.0  # counts of one row
+    assert whole.chi_square < 2.0  # every pixel as a distribution: at most 2
 
 
-def test_evaluate_command_on_turned_pairs(sim_pairs, tmp_path, capsys):
+# -- the correlation as the authors' correlation(patch) computes it ---------------------------
+
+
+def test_paper_correlation_is_of_the_patches_as_stored(sim_pairs):
+    """The authors correlate the stored images (turning patch 2 only for the descriptors):
+    a pair stored turned correlates as its stored images do, not as the upright pair."""
+    pairs = turned(sim_pairs["cos2"])
+    paper = evaluate_pairs("cos2", pairs, False)
+    upright = evaluate_pairs("cos2", sim_pairs["cos2"], False)
+    option = evaluate_pairs("cos2", pairs, False,
+                            EvaluationOptions(correlation=CorrelationPatches.TURNED))
+    assert paper.options.correlation_patches is CorrelationPatches.AS_STORED
+    differ = 0
+    for p, u, o, pair in zip(paper.pairs, upright.pairs, option.pairs, pairs.values(),
+                             strict=True):
+        assert p.turned and o.turned
+        assert p.correlation == pytest.approx(correlation(pair.image1, pair.image2), rel=1e-12)
+        assert o.correlation == pytest.approx(u.correlation, rel=1e-12)
+        differ += abs(p.correlation - u.correlation) > 1e-3
+        # The turn still serves the descriptors and histograms.
+        assert p.chi_square == pytest.approx(u.chi_square, rel=1e-12)
+    assert differ == len(pairs)
+    assert "correlation as stored" in paper.options.describe()
+    assert "correlation of patch 2 turned" in EvaluationOptions(Protocol.LEGACY).describe()
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(1, 6), st.integers(1, 8), st.integers(1, 8), st.integers(0, 2**31))
+def test_common_width_correlation_crops_as_the_authors_do(rows, w1, w2, seed):
+    rng = np.random.default_rng(seed)
+    f, g = rng.random((rows, w1)) + 0.1, rng.random((rows, w2)) + 0.1
+    w = min(w1, w2)
+    expected = (f[:, :w] * g[:, :w]).sum() / np.sqrt((f[:, :w] ** 2).sum() * (g[:, :w] ** 2).sum())
+    assert common_width_correlation(f, g) == pytest.approx(expected, rel=1e-12)
+
+
+def test_evaluate_command_chooses_the_correlation(sim_pairs, tmp_path, capsys):
     for method in ("raw", "cos2"):
         for name, pair in turned(sim_pairs[method]).items():
             save_pair(tmp_path / method / f"{name}.npz", pair)
-    assert main(["evaluate", str(tmp_path / "cos2"), "--baseline", str(tmp_path / "raw")]) == 0
-    text = capsys.readouterr().out
-    assert "protocol: paper (clip 2.1 x mean canonical, 3 x mean raw" in text
-    n = len(sim_pairs["cos2"])
-    assert f"turned by 180 deg: raw (baseline) {n}/{n}, cos2 {n}/{n}" in text
-    assert text.index("TABLE I") < text.index("TABLE II") < text.index("TABLE III")
-    assert main(["evaluate", str(tmp_path / "cos2"), "--protocol", "legacy"]) == 0
-    assert "protocol: legacy" in capsys.readouterr().out
-    assert main(["evaluate", str(tmp_path / "cos2"), "--clip-raw", "-1"]) == 1
-    assert "clip_raw must be a positive factor" in capsys.readouterr().err
+    runs = {}
+    for extra in ([], ["--correlation", "turned"], ["--protocol", "legacy"]):
+        out = tmp_path / f"{len(runs)}.json"
+        assert main(["evaluate", str(tmp_path / "cos2"), "--baseline", str(tmp_path / "raw"),
+                     "--no-descriptors", "--json", str(out), *extra]) == 0
+        capsys.readouterr()
+        summary = json.loads(out.read_text())["summary"]
+        runs[" ".join(extra)] = (summary["correlation_patches"], summary["correlation_mean"])
+    assert runs[""][0] == "as-stored"
+    assert runs["--correlation turned"][0] == runs["--protocol legacy"][0] == "turned"
+    # Both correlate the patches' own values once turned: one number.
+    assert runs["--correlation turned"][1] == pytest.approx(runs["--protocol legacy"][1],
+                                                            rel=1e-12)
+    assert runs[""][1] < runs["--correlation turned"][1] - 0.05  # stored turned: unlike
+
+
+# -- histograms of whole patches --------------------------------------------------------------
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2**31), st.integers(2, 3))
+def test_whole_patch_distances_do_not_grow_with_the_pixel_count(seed, k):
+    """The default histograms are distributions: a raw and a canonical patch of one seafloor
+    have different pixel counts, which must not weigh in (the first-row counts do)."""
+    rng = np.random.default_rng(seed)
+    # Whole numbers, as a sonar records them: the mean (so the 8-bit scaling) is then exactly
+    # that of the enlarged patch, and each pixel keeps its 8-bit value.
+    image1, image2 = np.round(rng.gamma(4.0, 250.0, (2, 12, 16)))
+    kps = np.array([[3.0, 4.0], [8.0, 10.0]])
+    small = PatchPair(image1, image2, kps, kps)
+    big = PatchPair(np.kron(image1, np.ones((k, k))), np.kron(image2, np.ones((k, k))),
+                    kps * k, kps * k)
+    a, b = score_pair("s", small, False), score_pair("b", big, False)
+    assert b.chi_square == pytest.approx(a.chi_square, rel=1e-9)
+    assert b.kl_divergence == pytest.approx(a.kl_divergence, rel=1e-9)
+    rows = EvaluationOptions(histogram=HistogramPixels.FIRST_ROW)
+    assert score_pair("b", big, False, rows).chi_square == pytest.approx(
+        k * score_pair("s", small, False, rows).chi_square, rel=1e-9)

@@ -222,7 +222,7 @@ def test_missing_and_wrong_inputs(tmp_path, capsys):
     text = tmp_path / "survey.txt"
     text.write_text("hello")
     assert main(["replay", str(text), "-o", str(tmp_path / "out")]) == 1
-    assert "neither a rosbag2 folder nor a .mcap" in _error_line(capsys)
+    assert "its content matches no known format (formats read:" in _error_line(capsys)
     junk = tmp_path / "junk.mcap"
     junk.write_bytes(b"\x00" * 100)
     assert main(["replay", str(junk), "-o", str(tmp_path / "out")]) == 1

@@ -13,11 +13,14 @@ from pathlib import Path
 
 from sss_canonical_ros import __version__
 from sss_canonical_ros.errors import SssCanonicalError
+from sss_canonical_ros.io.formats import InputFormat, input_format, sniff
 
 __all__ = ["BatchInput", "find_inputs", "input_hash", "is_survey"]
 
 #: Survey files found under a folder (a rosbag2 folder is any folder holding metadata.yaml).
 SURVEY_SUFFIXES = (".mcap", ".xtf")
+#: What a folder search takes as a survey, told by the content (io.formats).
+_FOUND = (InputFormat.ROSBAG2, InputFormat.MCAP, InputFormat.XTF)
 
 
 @dataclass(frozen=True)
@@ -33,10 +36,11 @@ class BatchInput:
 
 
 def is_survey(path: Path) -> bool:
-    """A rosbag2 folder, a ``.mcap`` or a ``.xtf`` file."""
-    if path.is_dir():
-        return (path / "metadata.yaml").is_file()
-    return path.is_file() and path.suffix.lower() in SURVEY_SUFFIXES
+    """A rosbag2 folder, or an MCAP or XTF file told by its content (io.formats)."""
+    try:
+        return sniff(path) in _FOUND
+    except SssCanonicalError:  # not a regular file, or unreadable: not a survey to run
+        return False
 
 
 def _walk(folder: Path, skip: Path | None) -> list[Path]:
@@ -52,9 +56,17 @@ def _walk(folder: Path, skip: Path | None) -> list[Path]:
             dirs[:] = []  # the bag's storage files belong to it
             continue
         dirs.sort()
-        found.extend(here / f for f in sorted(files)
-                     if Path(f).suffix.lower() in SURVEY_SUFFIXES)
+        found.extend(here / f for f in sorted(files) if is_survey(here / f))
     return sorted(found)
+
+
+def _refusal(path: Path) -> str:
+    """Why a given input cannot run ("" when it can), in one line (io.formats)."""
+    try:
+        input_format(path)
+    except SssCanonicalError as e:
+        return str(e)
+    return ""
 
 
 def _stem(path: Path) -> str:
@@ -75,15 +87,13 @@ def find_inputs(given: Iterable[str | Path], outdir: str | Path) -> list[BatchIn
         p = Path(g).absolute()
         if not p.exists():
             paths.append((p, f"{g} does not exist"))
-        elif is_survey(p):
-            paths.append((p, ""))
-        elif p.is_dir():
+        elif p.is_dir() and not is_survey(p):
             found = _walk(p, out)
             if not found:
-                paths.append((p, f"{g} holds no rosbag2 folder, .mcap or .xtf"))
+                paths.append((p, f"{g} holds no rosbag2 folder, MCAP or XTF file"))
             paths.extend((f, "") for f in found)
         else:
-            paths.append((p, f"{g} is neither a rosbag2 folder, a .mcap nor a .xtf"))
+            paths.append((p, _refusal(p)))
     seen: set[Path] = set()
     unique: list[tuple[Path, str]] = []
     for p, why in paths:

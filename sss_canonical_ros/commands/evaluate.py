@@ -7,8 +7,13 @@ DIR is either a folder of patch pairs (``*.npz``), or a folder of such folders, 
 The protocol is the authors' by default (``evaluation.protocol``): the baseline and a folder
 named ``raw`` are clipped at ``--clip-raw`` (3) times the patch mean, the others at
 ``--clip-canonical`` (2.1), unless a pair file says its own ``representation``.
+Histograms take every pixel of each 8-bit patch, normalised to sum 1; ``--histogram
+first-row`` counts the first row only, as the authors' ``calcHist`` call did (it reproduces
+the paper's Table II scale). The correlation compares the two images as stored (the
+authors' ``correlation(patch)``); ``--correlation turned`` compares them after patch 2 is
+turned to patch 1's orientation.
 ``--protocol legacy`` scores as this package did before (percentile 8 bits, 31 px keypoints,
-64-bin normalised histograms).
+64-bin normalised histograms, correlation of the turned patches).
 """
 
 from __future__ import annotations
@@ -25,6 +30,7 @@ from sss_canonical_ros.evaluation.descriptors import opencv_available
 from sss_canonical_ros.evaluation.protocol import (
     CLIP_CANONICAL,
     CLIP_RAW,
+    CorrelationPatches,
     HistogramPixels,
     Protocol,
 )
@@ -54,9 +60,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="paper: the authors' normalisation and metrics (default); legacy: "
                              "percentile 8 bits, 31 px keypoints, 64-bin histograms")
     parser.add_argument("--histogram", choices=[h.value for h in HistogramPixels],
-                        default=HistogramPixels.FIRST_ROW.value,
-                        help="paper protocol: histogram each patch's first row as the "
-                             "authors' calcHist call did (default), or every pixel")
+                        default=HistogramPixels.PATCH.value,
+                        help="paper protocol: histogram every pixel of each patch, normalised to "
+                             "sum 1 (default), "
+                             "or its first row only, as the authors' calcHist call did (the "
+                             "paper's Table II numbers)")
+    parser.add_argument("--correlation", choices=[c.value for c in CorrelationPatches],
+                        default=None,
+                        help="correlate the two patches as stored, as the authors' "
+                             "correlation(patch) did (default of --protocol paper), or after "
+                             "patch 2 is turned to patch 1's orientation (default of legacy)")
     parser.add_argument("--clip-canonical", type=float, default=CLIP_CANONICAL, metavar="X",
                         help=f"paper protocol: clip canonical patches at X times their mean "
                              f"(default {CLIP_CANONICAL})")
@@ -80,8 +93,9 @@ def run(args: argparse.Namespace) -> int:
     json_path = Path(args.json) if args.json else None
     if json_path is not None and json_path.exists() and not args.overwrite:
         raise EvaluationError(f"{json_path} exists; refusing to overwrite it (use --overwrite)")
-    options = EvaluationOptions(Protocol(args.protocol), HistogramPixels(args.histogram),
-                                args.clip_canonical, args.clip_raw)
+    options = EvaluationOptions(
+        Protocol(args.protocol), HistogramPixels(args.histogram), args.clip_canonical,
+        args.clip_raw, CorrelationPatches(args.correlation) if args.correlation else None)
     descriptors = not args.no_descriptors and opencv_available()
     if not args.no_descriptors and not descriptors:
         print("evaluate: OpenCV is not installed, SIFT and ORB are skipped "

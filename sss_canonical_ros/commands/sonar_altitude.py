@@ -125,9 +125,10 @@ def trace_altitude(
 
     source = Path(source)
     given = {**dict(params or {}), "altitude_source": AltitudeSource.SONAR.value}
-    trace = AltitudeTrace(source=str(source), used_pitch=source.suffix.lower() == ".xtf")
+    trace = AltitudeTrace(source=str(source), used_pitch=False)
     with Survey(source, ping_topic, altitude_topic, given, xtf_pair=xtf_pair,
                 progress=progress) as survey:
+        trace.used_pitch = survey.is_xtf  # told by the content (io.formats)
         for p in survey:
             if p.sonar is None:  # a message that is no ping
                 continue

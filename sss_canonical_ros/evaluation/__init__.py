@@ -6,8 +6,10 @@
 >>> print(format_tables([("cos2", cos2)], baseline=("raw", raw)))  # doctest: +SKIP
 
 Scoring follows the authors' protocol by default (``protocol``: 8 bits clipped at 2.1 / 3 x the
-patch mean, 16 px keypoints, OpenCV's histogram distances) after both patches of a pair are
-brought to one orientation (``orientation``); ``EvaluationOptions(Protocol.LEGACY)`` keeps the
+patch mean, 16 px keypoints, OpenCV's histogram distances on whole patches, the correlation of
+the patches as stored) after both patches of a pair are brought to one orientation
+(``orientation``) for the descriptors and histograms; ``EvaluationOptions(Protocol.LEGACY)``
+keeps the
 earlier variant. OpenCV (the ``eval`` extra) is needed for SIFT and ORB only; everything else
 is numpy.
 """
@@ -27,7 +29,12 @@ from sss_canonical_ros.evaluation.pairs import (
     load_pairs,
     save_pair,
 )
-from sss_canonical_ros.evaluation.protocol import HistogramPixels, Protocol, to_8bit
+from sss_canonical_ros.evaluation.protocol import (
+    CorrelationPatches,
+    HistogramPixels,
+    Protocol,
+    to_8bit,
+)
 from sss_canonical_ros.evaluation.report import (
     Evaluation,
     EvaluationOptions,
@@ -40,6 +47,7 @@ from sss_canonical_ros.evaluation.report import (
 )
 
 __all__ = [
+    "CorrelationPatches",
     "Evaluation",
     "EvaluationOptions",
     "HistogramPixels",

@@ -2,6 +2,8 @@
 
 - :func:`correlation` is the paper's Eq. (normalised correlation) exactly, with no mean
   subtraction: ``R = sum(F G) / sqrt(sum(F^2) sum(G^2))``; non-finite pixels count as 0.
+- :func:`common_width_correlation` is the authors' ``correlation(patch)``: the two images
+  cropped to their common width (and height) first, then :func:`correlation`.
 - The histograms of a pair share one range: ``HISTOGRAM_BINS`` (64) equal bins from 0 to the
   99th percentile of the two patches' finite pixels together (values beyond go to the end
   bins; non-finite pixels are left out), each normalised to sum 1.
@@ -36,6 +38,7 @@ __all__ = [
     "HISTOGRAM_PERCENTILE",
     "KL_EPSILON",
     "chi_square",
+    "common_width_correlation",
     "correlation",
     "histogram_range",
     "intensity_histograms",
@@ -57,6 +60,21 @@ def correlation(f: np.ndarray, g: np.ndarray) -> float:
         raise ValueError(f"patches must have one shape, got {f.shape} and {g.shape}")
     denom = math.sqrt(float(np.sum(f * f)) * float(np.sum(g * g)))
     return float(np.sum(f * g)) / denom if denom > 0 else math.nan
+
+
+def common_width_correlation(f: np.ndarray, g: np.ndarray) -> float:
+    """:func:`correlation` of two 2-D patches cropped to their common width, as the authors'
+    ``correlation(patch)`` does with patches of different widths (their heights always agree;
+    here a taller one is cropped likewise rather than refused).
+
+    >>> round(common_width_correlation(np.ones((2, 3)), np.ones((2, 5))), 6)
+    1.0
+    """
+    f, g = np.asarray(f), np.asarray(g)
+    if f.ndim != 2 or g.ndim != 2:
+        raise ValueError(f"patches must be 2-D, got {f.shape} and {g.shape}")
+    rows, cols = min(f.shape[0], g.shape[0]), min(f.shape[1], g.shape[1])
+    return correlation(f[:rows, :cols], g[:rows, :cols])
 
 
 def histogram_range(f: np.ndarray, g: np.ndarray) -> tuple[float, float]:

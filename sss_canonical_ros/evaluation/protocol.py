@@ -13,16 +13,24 @@
   256-bin count histograms of the 8-bit images over OpenCV's range ``[0, 255)`` (so value 255
   is left out, as ``cv2.calcHist(..., [256], [0, 255])`` does). The authors pass the 2-D image
   itself where OpenCV expects a list of images, and OpenCV then histograms the patch's *first
-  row* only; that is what the paper's Table II figures measure, and it is the default here
-  (``HistogramPixels.FIRST_ROW``). ``HistogramPixels.PATCH`` takes every pixel instead.
-- **Correlation** is the paper's normalised correlation of the patches' own values.
+  row* only; that is what the paper's Table II figures measure (``HistogramPixels.FIRST_ROW``,
+  on demand). The default, ``HistogramPixels.PATCH``, takes every pixel and normalises the
+  counts to sum 1: what a histogram distance between two patches means (KL divergence is
+  defined between distributions; counts grow with the patch's pixel count, which differs
+  between a raw and a canonical patch of one seafloor).
+- **Correlation** is the paper's normalised correlation of the patches' own values, of the two
+  images *as stored*, cropped to their common width (the authors' ``correlation(patch)``:
+  patch 2 is turned only for the descriptors), ``CorrelationPatches.AS_STORED``;
+  ``CorrelationPatches.TURNED`` correlates patch 2 after the turn instead.
 
 ``Protocol.LEGACY`` is the variant this package used before: each patch scaled to 8 bits on its
 own between its 2nd and 98th percentiles (``render.mono8.to_mono8``), descriptors with keypoint
-size 31 px, and chi-square / KL on 64-bin histograms normalised to sum 1, over ``0..p99`` of
-both patches' values (``metrics.intensity_histograms``).
+size 31 px, chi-square / KL on 64-bin histograms normalised to sum 1, over ``0..p99`` of
+both patches' values (``metrics.intensity_histograms``), and the correlation of the turned
+patches.
 
-Both protocols first bring the two patches to one orientation (``evaluation.orientation``).
+Both protocols first bring the two patches to one orientation (``evaluation.orientation``) for
+the descriptors and the histograms.
 
 >>> import numpy as np
 >>> to_8bit(np.array([[0.0, 1.0], [2.0, 9.0]]), clip=2.0).tolist()   # mean 3, clipped at 6
@@ -40,6 +48,7 @@ __all__ = [
     "CLIP_RAW",
     "PAPER_HISTOGRAM_BINS",
     "PAPER_KEYPOINT_SIZE",
+    "CorrelationPatches",
     "HistogramPixels",
     "Protocol",
     "to_8bit",
@@ -65,6 +74,13 @@ class HistogramPixels(enum.Enum):
 
     FIRST_ROW = "first-row"
     PATCH = "patch"
+
+
+class CorrelationPatches(enum.Enum):
+    """Which two images the correlation compares: as stored, or patch 2 turned to patch 1."""
+
+    AS_STORED = "as-stored"
+    TURNED = "turned"
 
 
 def to_8bit(image: np.ndarray, clip: float) -> np.ndarray:

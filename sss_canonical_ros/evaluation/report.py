@@ -8,7 +8,8 @@ JSON of one folder (``sss-canonical evaluate DIR --json FILE``)::
 
     {"pairs": [{"name", "turned", "correlation", "chi_square", "kl_divergence",
                 "sift": {"total", "correct", "accuracy"}, "orb": {...}}],
-     "summary": {"n_pairs", "protocol", "histogram", "representation", "n_turned",
+     "summary": {"n_pairs", "protocol", "histogram", "correlation_patches",
+                 "representation", "n_turned",
                  "correlation_mean", "chi_square_mean", "kl_divergence_mean",
                  "sift_accuracy", "orb_accuracy"},
      "comparison": {...}}          # only with a baseline
@@ -41,6 +42,7 @@ from sss_canonical_ros.evaluation.descriptors import (
 from sss_canonical_ros.evaluation.metrics import (
     chi_square,
     chi_square_alt,
+    common_width_correlation,
     correlation,
     intensity_histograms,
     kl_div_opencv,
@@ -54,6 +56,7 @@ from sss_canonical_ros.evaluation.protocol import (
     CLIP_RAW,
     PAPER_HISTOGRAM_BINS,
     PAPER_KEYPOINT_SIZE,
+    CorrelationPatches,
     HistogramPixels,
     Protocol,
     to_8bit,
@@ -76,12 +79,16 @@ _HIGHER = {"correlation": True, "chi_square": False, "kl_divergence": False}
 
 @dataclass(frozen=True)
 class EvaluationOptions:
-    """How pairs are scored (``evaluation.protocol``); the defaults are the authors'."""
+    """How pairs are scored (``evaluation.protocol``): the authors' protocol, with whole-patch
+    histograms (``histogram=HistogramPixels.FIRST_ROW`` is their code's, for the paper's
+    numbers). ``correlation`` None is the protocol's own: as stored (paper), turned (legacy).
+    """
 
     protocol: Protocol = Protocol.PAPER
-    histogram: HistogramPixels = HistogramPixels.FIRST_ROW
+    histogram: HistogramPixels = HistogramPixels.PATCH
     clip_canonical: float = CLIP_CANONICAL
     clip_raw: float = CLIP_RAW
+    correlation: CorrelationPatches | None = None
 
     def __post_init__(self) -> None:
         for name in ("clip_canonical", "clip_raw"):
@@ -92,15 +99,26 @@ class EvaluationOptions:
     def clip(self, representation: str) -> float:
         return self.clip_raw if representation == "raw" else self.clip_canonical
 
+    @property
+    def correlation_patches(self) -> CorrelationPatches:
+        """The images the correlation compares under this protocol."""
+        if self.correlation is not None:
+            return self.correlation
+        return (CorrelationPatches.TURNED if self.protocol is Protocol.LEGACY
+                else CorrelationPatches.AS_STORED)
+
     def describe(self) -> str:
         """One line saying what the tables measured."""
+        turned = self.correlation_patches is CorrelationPatches.TURNED
+        corr = "correlation of patch 2 turned" if turned else "correlation as stored"
         if self.protocol is Protocol.LEGACY:
             return ("protocol: legacy (2..98th percentile 8 bits, keypoints 31 px, ratio 0.8, "
-                    "64-bin normalised histograms)")
-        rows = "first row" if self.histogram is HistogramPixels.FIRST_ROW else "every pixel"
+                    f"64-bin normalised histograms, {corr})")
+        rows = ("each patch's first row (counts)" if self.histogram is HistogramPixels.FIRST_ROW
+                else "every pixel of each patch, normalised to sum 1")
         return (f"protocol: paper (clip {self.clip_canonical:g} x mean canonical, "
                 f"{self.clip_raw:g} x mean raw, min-max 8 bits, keypoints 16 px, ratio 0.8, "
-                f"256-bin OpenCV histograms of each patch's {rows})")
+                f"256-bin OpenCV histograms of {rows}, {corr})")
 
 
 @dataclass(frozen=True)
@@ -148,6 +166,7 @@ def score_pair(
     a pair that says its own (its ``representation`` key) overrides it.
     """
     opts = options or EvaluationOptions()
+    stored = pair
     pair, turned = orient_pair(pair)
     kind = pair.representation or representation
     if kind not in REPRESENTATIONS:
@@ -157,8 +176,9 @@ def score_pair(
         img1, img2 = (to_8bit(p, opts.clip(kind)) for p in (pair.image1, pair.image2))
         if opts.histogram is HistogramPixels.FIRST_ROW:
             h1, h2 = (opencv_histogram(p[0], PAPER_HISTOGRAM_BINS) for p in (img1, img2))
-        else:
-            h1, h2 = (opencv_histogram(p, PAPER_HISTOGRAM_BINS) for p in (img1, img2))
+        else:  # every pixel, as a distribution: patches of other sizes compare alike
+            h1, h2 = (_distribution(opencv_histogram(p, PAPER_HISTOGRAM_BINS))
+                      for p in (img1, img2))
         chi, kl = chi_square_alt(h1, h2), kl_div_opencv(h1, h2)
         size, edge = PAPER_KEYPOINT_SIZE, 0
     else:
@@ -173,14 +193,24 @@ def score_pair(
                 img1, img2, pair.keypoints1, pair.keypoints2, d, keypoint_size=size,
                 orb_edge_threshold=edge,
             )
+    if opts.correlation_patches is CorrelationPatches.AS_STORED:
+        corr = common_width_correlation(stored.image1, stored.image2)  # the authors' own
+    else:
+        corr = correlation(pair.image1, pair.image2)
     return PairScores(
         name,
-        correlation(pair.image1, pair.image2),
+        corr,
         chi,
         kl,
         turned=turned,
         **matches,
     )
+
+
+def _distribution(counts: np.ndarray) -> np.ndarray:
+    """Counts -> fractions summing to 1 (all zero stays all zero)."""
+    total = float(counts.sum())
+    return counts / total if total > 0 else counts
 
 
 @dataclass(frozen=True)
@@ -217,6 +247,7 @@ class Evaluation:
             "n_pairs": len(self.pairs),
             "protocol": self.options.protocol.value,
             "histogram": self.options.histogram.value,
+            "correlation_patches": self.options.correlation_patches.value,
             "representation": self.representation,
             "n_turned": sum(p.turned for p in self.pairs),
             "correlation_mean": _finite(self.mean("correlation")),

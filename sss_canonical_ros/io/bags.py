@@ -446,11 +446,25 @@ def _one_line(e: BaseException) -> str:
 class _AnyBackend:
     """An intact bag through rosbags' AnyReader (types from the bag's own definitions)."""
 
-    def __init__(self, path: Path) -> None:
+    def __init__(self, path: Path, storage_suffix: str = "") -> None:
         from rosbags.highlevel import AnyReader
 
-        self._reader = AnyReader([path], default_typestore=_typestore())
-        self._reader.open()
+        # rosbags tells a bare storage file by its name: one told by its content
+        # (io.formats) but named otherwise is opened through a link of the right name.
+        self._alias: Path | None = None
+        if storage_suffix and path.is_file() and path.suffix != storage_suffix:
+            import tempfile
+
+            self._alias = Path(tempfile.mkdtemp(prefix="sss-bag-"))
+            link = self._alias / f"{path.stem or 'input'}{storage_suffix}"
+            link.symlink_to(path.resolve())
+            path = link
+        try:
+            self._reader = AnyReader([path], default_typestore=_typestore())
+            self._reader.open()
+        except BaseException:
+            self._drop_alias()
+            raise
         self.topics: dict[str, TopicInfo] = {}
         for conn in self._reader.connections:
             prev = self.topics.get(conn.topic)
@@ -467,7 +481,15 @@ class _AnyBackend:
         return self._reader.deserialize(raw, msgtype)
 
     def close(self) -> None:
-        self._reader.close()
+        try:
+            self._reader.close()
+        finally:
+            self._drop_alias()
+
+    def _drop_alias(self) -> None:
+        if self._alias is not None:
+            shutil.rmtree(self._alias, ignore_errors=True)
+            self._alias = None
 
 
 class _McapStreamBackend:
@@ -547,8 +569,8 @@ class _McapStreamBackend:
 
 def _mcap_files(path: Path) -> list[Path]:
     if path.is_file():
-        return [path] if path.suffix == ".mcap" else []
-    return sorted(path.glob("*.mcap"))
+        return [path] if _is_mcap(path) else []
+    return sorted(f for f in path.iterdir() if f.suffix.lower() == ".mcap" and f.is_file())
 
 
 class _OpenBag:
@@ -561,10 +583,9 @@ class _OpenBag:
         if not path.exists():
             raise BagError(f"{path} does not exist")
         _check_readable(path)
-        if path.is_file() and path.suffix not in (".mcap", ".db3"):
-            raise BagError(f"{path} is neither a rosbag2 folder nor a .mcap file")
+        suffix = _storage_suffix(path)
         try:
-            self._backend = _AnyBackend(path)
+            self._backend = _AnyBackend(path, suffix)
         except Exception as e:
             files = _mcap_files(path)
             if not files or not _is_mcap(files[0]):
@@ -579,6 +600,25 @@ class _OpenBag:
             except Exception:  # closing a corrupt file must not hide the first error
                 pass
             self._backend = None
+
+
+def _storage_suffix(path: Path) -> str:
+    """The storage file name suffix rosbags needs for a bare ``path`` ("" for a folder), told
+    by its content (io.formats); a folder without ``metadata.yaml`` nor storage files of its
+    own, and any other input, is refused with what it is and what is read."""
+    from sss_canonical_ros.io.formats import InputFormat, UnreadableInputError, input_format, sniff
+
+    try:
+        if path.is_dir():
+            if sniff(path) is None and not _mcap_files(path):
+                input_format(path)  # refuses, saying metadata.yaml is missing
+            return ""
+        kind = input_format(path)
+    except UnreadableInputError as e:
+        raise BagError(str(e)) from None
+    if not kind.is_bag:
+        raise BagError(f"{path} is {kind.named}, not a rosbag2 bag or MCAP file")
+    return ".mcap" if kind is InputFormat.MCAP else ".db3"
 
 
 def _check_readable(path: Path) -> None:

@@ -56,6 +56,7 @@ from sss_canonical_ros.core.enums import AltitudeSource
 from sss_canonical_ros.core.pipeline import PingPipeline
 from sss_canonical_ros.core.pose import NAN_POSE, NO_POSE, Pose, PoseBuffer, PoseLookup
 from sss_canonical_ros.errors import BagError, PingFormatError, SssCanonicalError
+from sss_canonical_ros.io.formats import InputFormat, input_format
 from sss_canonical_ros.io.messages import ALTITUDE_TYPES, PING_TYPES, decode_altitude, decode_ping
 from sss_canonical_ros.io.navigation import (
     POSE_TYPES,
@@ -178,7 +179,8 @@ class Survey:
     """An open survey; iterate it for :class:`SurveyPing` in log-time order (once).
 
     Args:
-        path: a rosbag2 folder, a bare ``.mcap`` file, or an ``.xtf`` file (never modified).
+        path: a rosbag2 folder, a bare MCAP file, or an XTF file, told by their content
+            (io.formats; never modified).
         ping_topic, altitude_topic: topics to read (bags only); None picks the defaults.
         params: node parameters, checked here (``max_altitude_age``, ``input_layout`` used).
         xtf_pair: which sidescan channel pair of a dual-frequency XTF file (0: the first).
@@ -221,7 +223,9 @@ class Survey:
         self._pose_ignored = 0
         self._poses = PoseBuffer(max_age=self.max_pose_age)
         self._decide = _Decide(self.pipeline)
-        self.is_xtf = self.path.suffix.lower() == ".xtf"
+        #: The input's format, told by its content on opening (io.formats).
+        self.format: InputFormat | None = None
+        self.is_xtf = False
         self.ping_topic = ping_topic
         self.altitude_topic = altitude_topic
         self.ping_type = ""
@@ -242,9 +246,9 @@ class Survey:
     # -- opening -------------------------------------------------------------------------
 
     def __enter__(self) -> Survey:
+        self.format = input_format(self.path)  # refuses what this version does not read
+        self.is_xtf = self.format is InputFormat.XTF
         if self.is_xtf:
-            if not self.path.is_file():
-                raise SssCanonicalError(f"{self.path} does not exist or is not a file")
             if self.ping_topic is not None or self.altitude_topic is not None:
                 raise SssCanonicalError("an XTF file has no topics: drop --ping-topic and "
                                         "--altitude-topic")

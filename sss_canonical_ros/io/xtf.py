@@ -262,9 +262,14 @@ def read_xtf_header(path: str | Path) -> XtfHeader:
 
     XtfError when the file is missing, not XTF, or has no sidescan channel pair.
     """
+    from sss_canonical_ros.io.formats import InputFormat, sniff
+
     path = Path(path)
     if not path.is_file():
         raise XtfError(f"{path} does not exist or is not a file")
+    found = sniff(path)
+    if found is not None and found is not InputFormat.XTF:
+        raise XtfError(f"{path} is {found.named}, not an XTF file (whose first byte is 0x7B)")
     with path.open("rb") as f:
         data = f.read(_HEADER_BLOCK * _MAX_HEADER_BLOCKS)
     header = _parse_header(data, path)
