@@ -195,3 +195,26 @@ def test_evaluate_without_opencv_says_so_and_skips_descriptors(survey_dir, tmp_p
     assert "OpenCV is not installed" in captured.err and "TABLE III: skipped" in captured.out
     doc = json.loads(out.read_text())
     assert doc["pairs"][0]["sift"] is None and doc["summary"]["orb_accuracy"] is None
+
+
+def test_simulate_warns_when_it_makes_no_pairs(tmp_path, capsys):
+    # The options docs/evaluation.md once gave: one keypoint set, no whole window, no pair.
+    args = ["--lines", "3", "--pings", "240", "--samples", "512", "--range", "30", "--seed", "2"]
+    assert main(["simulate", "-o", str(tmp_path / "none"), "--quiet", *args]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("simulate: warning: no patch pairs were made"), err
+    assert (tmp_path / "none" / "bags" / "line_2" / "metadata.yaml").is_file()  # the survey
+    assert main(["simulate", "-o", str(tmp_path / "skip"), "--quiet", "--no-pairs", *args]) == 0
+    assert capsys.readouterr().err == ""  # asked for no pairs: nothing to warn about
+
+
+@pytest.mark.slow
+def test_the_documented_example_makes_pairs_and_evaluates(tmp_path, capsys):
+    # docs/evaluation.md, section Example (the make demo survey).
+    out = tmp_path / "sim"
+    assert main(["simulate", "-o", str(out), "--quiet", "--lines", "3", "--pings", "800",
+                 "--samples", "1024", "--seed", "7"]) == 0
+    assert capsys.readouterr().err == ""
+    assert len(list((out / "pairs" / "cos2").glob("*.npz"))) >= 20
+    assert main(["evaluate", str(out / "pairs"), "--no-descriptors"]) == 0
+    assert "TABLE II" in capsys.readouterr().out

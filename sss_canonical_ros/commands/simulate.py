@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from pathlib import Path
 
@@ -12,7 +13,7 @@ from sss_canonical_ros.sim.options import ALTITUDE_PROFILES, ENCODINGS, SurveyOp
 from sss_canonical_ros.sim.survey import simulate_survey
 from sss_canonical_ros.sim.writer import check_output_dir, write_survey
 
-__all__ = ["add_arguments", "options_from_args", "run"]
+__all__ = ["add_arguments", "no_pairs_warning", "options_from_args", "run"]
 
 _D = SurveyOptions.__dataclass_fields__
 
@@ -102,6 +103,14 @@ def options_from_args(args: argparse.Namespace) -> SurveyOptions:
     )
 
 
+def no_pairs_warning(keypoint_sets: int) -> str:
+    """The line ``simulate`` writes on stderr when it made no patch pair."""
+    return (f"simulate: warning: no patch pairs were made ({keypoint_sets} keypoint sets, none "
+            f"with all five windows whole), so `evaluate` has nothing to score: lines that see "
+            f"a common seafloor beyond the nadir zone make them, e.g. --lines 3 --pings 800 "
+            f"--samples 1024 (or give --no-pairs)")
+
+
 def run(args: argparse.Namespace) -> int:
     """Simulate, then write the survey folder; prints a one-paragraph summary."""
     options = options_from_args(args)
@@ -115,6 +124,9 @@ def run(args: argparse.Namespace) -> int:
         survey = simulate_survey(options, progress=bar.advance)
         counts = write_survey(survey, out, overwrite=args.overwrite, pairs=not args.no_pairs,
                               progress=bar.advance, bin_truth=args.bin_truth)
+    if not args.no_pairs and not any(counts.values()):
+        # The survey is whole (bags, truth), but `evaluate` has nothing to score: say so.
+        print(no_pairs_warning(len(survey.keypoint_sets)), file=sys.stderr)
     if not args.quiet:
         from sss_canonical_ros.render.table import fields
 
