@@ -153,6 +153,10 @@ class Parameters:
     sonar_calibration: bool = _declare(
         True, "altitude_source topic_then_sonar: where the topic has an altitude, the sonar's "
         "first-return model learns its factor from it (used where the topic has none).")
+    sonar_bridge_time: float = _declare(
+        2.0, "The sonar's altitude bridges pings where its first-return pick fails, at most "
+        "this long after (live; offline also before) a confident pick, s; 0: never "
+        "(core/altitude_bridge.py).", 0.0, 60.0)
     pose_topic: str = _declare(
         "", "Topic of the vehicle's pose (docs/spec.md section 6.1); empty: no pose. Each "
         "canonical ping then carries the pose at its stamp.",

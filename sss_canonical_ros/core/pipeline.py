@@ -37,7 +37,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from sss_canonical_ros.core.altitude import AltitudeLookup
+from sss_canonical_ros.core.altitude_bridge import (
+    AltitudePredictor,
+    bridge_anchor,
+    wants_bridge,
+)
 from sss_canonical_ros.core.bottom import (
+    AltitudeChoice,
     SonarAltitude,
     SonarAltitudeEstimator,
     select_altitude,
@@ -63,6 +69,8 @@ class PingDecision:
     estimator's when it ran, and ``slant_resolution`` (m) the one the ping is transformed with.
     ``pose`` is the ping's pose (NaN fields unless ``pose_reason`` is ``ok``; ``no_pose`` or
     ``stale_pose`` otherwise) and ``roll_deg`` the roll its beam pattern takes (0: level).
+    ``bridged``: the sonar's pick failed and the altitude was predicted from the picks before
+    it (a live pipeline's, core.altitude_bridge).
     """
 
     altitude: float
@@ -75,6 +83,7 @@ class PingDecision:
     pose: Pose = NAN_POSE
     pose_reason: str = NO_POSE
     roll_deg: float = 0.0
+    bridged: bool = False  # the altitude bridges a failed pick (core.altitude_bridge)
 
     @property
     def ok(self) -> bool:
@@ -142,6 +151,9 @@ class PingPipeline:
             checked :class:`~sss_canonical_ros.core.parameters.Parameters`.
         fixed_slant_resolution: the ``slant_resolution`` parameter wins over what an input
             carries. Default: True when ``parameters`` names it.
+        live: predict the sonar's altitude over failed picks from the picks before them
+            (``sonar_bridge_time``, core.altitude_bridge.AltitudePredictor): the node. Offline
+            readers bridge with the picks after the gap too (io.survey).
 
     Feed pings in their order (the sonar estimator and an adaptive law learn across pings).
 
@@ -154,7 +166,7 @@ class PingPipeline:
     """
 
     def __init__(self, parameters: Mapping[str, object] | Parameters | None = None, *,
-                 fixed_slant_resolution: bool | None = None) -> None:
+                 fixed_slant_resolution: bool | None = None, live: bool = False) -> None:
         if isinstance(parameters, Parameters):
             self.parameters = parameters
             given: Mapping[str, object] = parameters.as_dict()
@@ -170,6 +182,8 @@ class PingPipeline:
         self._estimators: dict[float, SonarAltitudeEstimator] = {}
         self.use_attitude = self.parameters.use_attitude
         self.calibrate = bool(self.parameters.sonar_calibration)
+        bridge = self.parameters.sonar_bridge_time
+        self.predictor = AltitudePredictor(bridge) if live and bridge > 0 else None
 
     @property
     def grid(self) -> GroundGrid | None:
@@ -202,13 +216,14 @@ class PingPipeline:
 
     def decide(self, row: np.ndarray, topic: AltitudeLookup | None, *,
                slant_resolution: float | None = None, pitch_deg: float = 0.0,
-               pose: PoseLookup | None = None) -> PingDecision:
+               pose: PoseLookup | None = None, stamp: float = math.nan) -> PingDecision:
         """The decision for one ping ``(2n,)`` (display order), in stream order.
 
         ``topic`` is the altitude topic's answer at the ping's stamp (None: the input has no
         altitude topic); ``slant_resolution`` what the input carries (None: nothing);
         ``pitch_deg`` the vehicle's pitch where the input records it (0: level); ``pose`` the
-        pose source's answer at the ping's stamp (None: the input has no pose source).
+        pose source's answer at the ping's stamp (None: the input has no pose source);
+        ``stamp`` the ping's stamp, s (a live pipeline's bridge needs it).
         """
         dr = self.slant_resolution(slant_resolution)
         source = self.altitude_source
@@ -221,6 +236,13 @@ class PingPipeline:
             if source is AltitudeSource.TOPIC_THEN_SONAR and lookup.ok and self.calibrate:
                 estimator.calibrate(lookup.altitude)  # core.bottom: the recorded altitude
         choice = select_altitude(source.value, lookup, sonar)
+        bridged = False
+        if self.predictor is not None and sonar is not None and math.isfinite(stamp):
+            self.predictor.add(stamp, bridge_anchor(sonar))
+            if wants_bridge(sonar, choice.reason, AltitudeSource(choice.source)):
+                predicted = self.predictor.predict(stamp)
+                if math.isfinite(predicted):
+                    choice, bridged = AltitudeChoice(predicted, "ok", "sonar"), True
         if pose is None or not pose.ok:
             ping_pose, pose_reason, roll = NAN_POSE, (pose.reason if pose else NO_POSE), 0.0
         else:
@@ -228,7 +250,7 @@ class PingPipeline:
             roll = ping_pose.roll_deg if self.use_attitude and ping_pose.has_attitude else 0.0
         return PingDecision(choice.altitude, choice.reason, AltitudeSource(choice.source), dr,
                             topic_altitude, sonar, self.slant_resolution_from(slant_resolution),
-                            ping_pose, pose_reason, roll)
+                            ping_pose, pose_reason, roll, bridged)
 
     def canonicalize(self, rows: np.ndarray, altitudes: np.ndarray,
                      slant_resolution: float, rolls: np.ndarray | float | None = None,

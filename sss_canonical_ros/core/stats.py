@@ -39,6 +39,7 @@ class PingStats:
     altitudes_in: int = 0
     altitudes_refused: int = 0  # stamped too far in the future (core.altitude.FUTURE_TOLERANCE)
     altitudes_from_sonar: int = 0  # pings whose altitude came from the sonar's own estimate
+    altitudes_bridged: int = 0  # ... predicted over a failed pick (core.altitude_bridge)
     skipped: dict[str, int] = field(default_factory=lambda: dict.fromkeys(SKIP_REASONS, 0))
     altitude_age: float = math.nan  # s, of the last ping that got an altitude
     altitude: float = math.nan  # m, likewise
@@ -63,11 +64,13 @@ class PingStats:
         self.altitudes_refused += not accepted
 
     def count_out(
-        self, seconds: float, altitude: float, altitude_age: float, from_sonar: bool = False
+        self, seconds: float, altitude: float, altitude_age: float, from_sonar: bool = False,
+        bridged: bool = False,
     ) -> None:
         """One canonical row published, after ``seconds`` of processing."""
         self.pings_out += 1
         self.altitudes_from_sonar += from_sonar
+        self.altitudes_bridged += bridged
         self._period_out += 1
         self._period_time_sum += seconds
         self._period_time_max = max(self._period_time_max, seconds)
@@ -118,6 +121,7 @@ class PingStats:
             "altitudes_in": str(self.altitudes_in),
             "altitudes_refused": str(self.altitudes_refused),
             "altitudes_from_sonar": str(self.altitudes_from_sonar),
+            "altitudes_bridged": str(self.altitudes_bridged),
             **{f"skipped_{reason}": str(count) for reason, count in self.skipped.items()},
             "altitude_m": f"{self.altitude:.3f}",
             "altitude_age_s": f"{self.altitude_age:.3f}",

@@ -51,6 +51,7 @@ from typing import Any
 import numpy as np
 
 from sss_canonical_ros.core.altitude import AltitudeBuffer, AltitudeLookup
+from sss_canonical_ros.core.altitude_bridge import AltitudeBridge, bridge_anchor, wants_bridge
 from sss_canonical_ros.core.bottom import SonarAltitude
 from sss_canonical_ros.core.enums import AltitudeSource
 from sss_canonical_ros.core.pipeline import PingPipeline
@@ -118,6 +119,7 @@ class SurveyPing:
     pose: Pose = NAN_POSE  # the pose at the ping's stamp (NaN fields unless pose_reason is ok)
     pose_reason: str = NO_POSE  # ok, no_pose or stale_pose (core.pose)
     roll_deg: float = 0.0  # the roll the beam pattern takes (the pipeline's decision; 0: level)
+    altitude_bridged: bool = False  # the sonar's pick failed: bridged (core.altitude_bridge)
 
     @property
     def has_pose(self) -> bool:
@@ -461,7 +463,11 @@ class Survey:
         events = self._xtf_events() if self.is_xtf else self._bag_events()
         # An XTF ping carries its own pose; a bag's pings are associated with the pose topic.
         poses = self._poses if self.has_pose_source and not self.is_xtf else None
-        pings = map(self._decide, _associate(events, self._altitudes, poses))
+        pings: Iterator[SurveyPing] = map(self._decide,
+                                          _associate(events, self._altitudes, poses))
+        bridge = self.pipeline.parameters.sonar_bridge_time
+        if self.altitude_source is not AltitudeSource.TOPIC and bridge > 0:
+            pings = _bridged(pings, AltitudeBridge(bridge))
         return pings if self._progress is None else self._counted(pings, self._progress)
 
     def _counted(self, pings: Iterator[SurveyPing], progress: Callable[[int, int | None], None]
@@ -490,6 +496,31 @@ class _Decide:
                        slant_resolution=d.slant_resolution, topic_altitude=d.topic_altitude,
                        sonar=d.sonar, slant_resolution_from=d.slant_resolution_from,
                        roll_deg=d.roll_deg)
+
+
+def _bridged(pings: Iterator[SurveyPing], bridge: AltitudeBridge) -> Iterator[SurveyPing]:
+    """The pings in their order, those whose sonar pick failed bridged over the track
+    (core.altitude_bridge: the picks before and after the gap; a fixed lag)."""
+    waiting: dict[int, SurveyPing] = {}
+
+    def out(done: list[tuple[int, float]]) -> Iterator[SurveyPing]:
+        for key, altitude in done:
+            p = waiting.pop(key)
+            if math.isfinite(altitude):
+                p = replace(p, altitude=altitude, reason="ok",
+                            altitude_from=AltitudeSource.SONAR, altitude_bridged=True)
+            yield p
+
+    try:
+        for n, p in enumerate(pings):
+            waiting[n] = p
+            wants = p.reason != BAD_MESSAGE and wants_bridge(p.sonar, p.reason, p.altitude_from)
+            yield from out(bridge.push(n, ns_to_seconds(p.stamp_ns), bridge_anchor(p.sonar),
+                                       wants))
+    except SssCanonicalError:  # a fault of the input after these pings: they are still whole
+        yield from out(bridge.flush())
+        raise
+    yield from out(bridge.flush())
 
 
 def _associate(events: Iterator[SurveyPing | _Altitude | _Pose], buffer: AltitudeBuffer,

@@ -130,6 +130,7 @@ def replay(
                     if ping.ok:
                         summary.sonar_altitudes += ping.altitude_from == "sonar"
                         summary.topic_altitudes += ping.altitude_from == "topic"
+                        summary.bridged_altitudes += ping.altitude_bridged
                         pipe.add(ping)
                     else:
                         summary.skipped[ping.reason] = summary.skipped.get(ping.reason, 0) + 1

@@ -34,6 +34,7 @@ class ReplaySummary:
     waterfall_frames: int = 0
     sonar_altitudes: int = 0  # pings whose altitude came from the sonar (altitude_source)
     topic_altitudes: int = 0  # ... from the altitude topic (or the XTF's recorded altitude)
+    bridged_altitudes: int = 0  # sonar altitudes bridged over a failed pick (of sonar_altitudes)
     parameters: str = ""  # the sonar and method parameters in use, and where each came from
     pose_source: bool = False  # the input gives poses (XTF records, or a pose topic)
     pings_without_pose: int = 0  # canonical pings written without a pose (pose source only)
@@ -68,7 +69,9 @@ class ReplaySummary:
             ("output", f"{self.output}: {outputs}"),
             *([("params", self.parameters)] if self.parameters else []),
             *([("altitude", f"recorded on {self.topic_altitudes} pings, from the sonar on "
-                            f"{self.sonar_altitudes}")]
+                            f"{self.sonar_altitudes}" + (
+                                f" ({self.bridged_altitudes} bridged over failed picks)"
+                                if self.bridged_altitudes else ""))]
               if self.sonar_altitudes or self.topic_altitudes else []),
             *([("pose", self._pose_value())] if self.pose_source else []),
             *(("wrote", f) for f in self.files),

@@ -175,7 +175,7 @@ class SssCanonicalNode(Node):
         except (ConfigError, ParameterException):
             self.destroy_node()
             raise
-        self._pipeline = PingPipeline(self._params, fixed_slant_resolution=True)
+        self._pipeline = PingPipeline(self._params, fixed_slant_resolution=True, live=True)
         self._altitudes = AltitudeBuffer(max_age=self._params.max_altitude_age)
         self._poses = PoseBuffer(max_age=self._params.max_pose_age)
         self._pose_frame = ""  # the frame of the first pose: the poses' CRS (section 6.1)
@@ -263,7 +263,7 @@ class SssCanonicalNode(Node):
         self._push_waterfall(msg.header, canonical)
         from_sonar = choice.source is AltitudeSource.SONAR
         self._stats.count_out(time.perf_counter() - start, choice.altitude,
-                              0.0 if from_sonar else lookup.age, from_sonar)
+                              0.0 if from_sonar else lookup.age, from_sonar, choice.bridged)
 
     def _process(
         self, raw: np.ndarray, stamp: float, header: Header
@@ -279,7 +279,7 @@ class SssCanonicalNode(Node):
         pose = self._poses.at(stamp) if self._pose_sub is not None else None
         # The pose's pitch tilts the fan for the sonar's own altitude; level without one.
         pitch = pose.pose.pitch_deg if pose is not None and pose.ok else math.nan
-        decision = self._pipeline.decide(raw, lookup, pose=pose,
+        decision = self._pipeline.decide(raw, lookup, pose=pose, stamp=stamp,
                                          pitch_deg=pitch if math.isfinite(pitch) else 0.0)
         if decision.sonar is not None:
             config = self._pipeline.config_for(decision.slant_resolution)
@@ -466,10 +466,11 @@ class SssCanonicalNode(Node):
             return
         old, self._params = self._params, new
         before, after = old.as_dict(), new.as_dict()
-        if any(before[name] != after[name] for name in ("altitude_source", *_TRANSFORM_FIELDS)):
+        if any(before[name] != after[name]
+               for name in ("altitude_source", "sonar_bridge_time", *_TRANSFORM_FIELDS)):
             # A new pipeline fixes its grid on the next ping (_push_waterfall restarts the
             # waterfall if that grid differs) and starts its sonar estimator afresh.
-            self._pipeline = PingPipeline(new, fixed_slant_resolution=True)
+            self._pipeline = PingPipeline(new, fixed_slant_resolution=True, live=True)
         if new.max_altitude_age != old.max_altitude_age:
             self._altitudes.max_age = new.max_altitude_age
         self._pipeline.use_attitude = new.use_attitude

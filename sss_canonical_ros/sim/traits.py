@@ -12,7 +12,13 @@ sonar should find:
   filled with the floor's level, and a specular spike at ``h``;
 - :func:`water_column_target`: a long bright target in the water column on one side (a fish
   school, a tow cable's wake, a thermocline), the thing a first-return tracker must not take;
-- :func:`downsample`, :func:`quantise`: fewer samples, 1- or 2-byte samples.
+- :func:`wreck_echo`: a wreck (or any object standing on the floor) under the track, whose
+  top returns before the floor on both sides;
+- :func:`aerated_water`: a water column as loud as the floor (aeration, a wake, a noise
+  burst), where no first return stands out: the pick fails;
+- :func:`downsample`, :func:`quantise`: fewer samples, 1- or 2-byte samples;
+- :func:`seabat_survey`: all of these on one simulated wide-beam line (the sonar-altitude
+  bridging's test and benchmark survey).
 
 >>> import numpy as np
 >>> rows = np.full((2, 200), 10.0)
@@ -24,9 +30,20 @@ True
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-__all__ = ["downsample", "nadir_echo", "quantise", "water_column_target"]
+__all__ = [
+    "SeabatSurvey",
+    "aerated_water",
+    "downsample",
+    "nadir_echo",
+    "quantise",
+    "seabat_survey",
+    "water_column_target",
+    "wreck_echo",
+]
 
 
 def _ranges(n: int, dr: float) -> np.ndarray:
@@ -80,6 +97,93 @@ def water_column_target(rows: np.ndarray, altitudes: np.ndarray, slant_resolutio
         band = (r >= start * h) & (r <= stop * h)
         x[band] = level_ratio * level * rng.gamma(4.0, 0.25, size=int(band.sum()))
     return out
+
+
+def wreck_echo(rows: np.ndarray, altitudes: np.ndarray, slant_resolution: float,
+               pings: slice, *, height: float = 2.0, length: float = 0.15,
+               level_ratio: float = 4.0, seed: int = 2) -> np.ndarray:
+    """Float copy of ``rows`` with an object ``height`` m tall under the track over ``pings``:
+    on both sides a return from ``h - height`` over ``length * h`` of slant range (its top
+    and flanks), ``level_ratio`` times the floor's median level, ahead of the floor's own."""
+    rng = np.random.default_rng(seed)
+    out = np.array(rows, dtype=np.float64)
+    n = out.shape[1] // 2
+    r = _ranges(n, slant_resolution)
+    for side in _sides(out):
+        for i in range(*pings.indices(out.shape[0])):
+            h, x = altitudes[i], side[i]
+            level = float(np.median(x[(r >= 1.3 * h) & (r <= 2.0 * h)]))
+            top = max(h - height, 0.2 * h)
+            band = (r >= top) & (r <= top + length * h)
+            x[band] = level_ratio * level * rng.gamma(4.0, 0.25, size=int(band.sum()))
+    return out
+
+
+def aerated_water(rows: np.ndarray, altitudes: np.ndarray, slant_resolution: float,
+                  pings: slice, *, level_ratio: float = 1.0, seed: int = 3) -> np.ndarray:
+    """Float copy of ``rows`` whose water column (from the first sample to ``h``) over
+    ``pings`` echoes at ``level_ratio`` times the floor's median level on both sides."""
+    rng = np.random.default_rng(seed)
+    out = np.array(rows, dtype=np.float64)
+    n = out.shape[1] // 2
+    r = _ranges(n, slant_resolution)
+    for side in _sides(out):
+        for i in range(*pings.indices(out.shape[0])):
+            h, x = altitudes[i], side[i]
+            level = float(np.median(x[(r >= 1.3 * h) & (r <= 2.0 * h)]))
+            water = r < h
+            x[water] = level_ratio * level * rng.gamma(4.0, 0.25, size=int(water.sum()))
+    return out
+
+
+@dataclass(frozen=True)
+class SeabatSurvey:
+    """One simulated wide-beam line with the traits of :func:`seabat_survey`: ``rows``
+    ``(N, 2n)`` uint8, the true ``altitudes`` ``(N,)`` m, ``stamps`` ``(N,)`` s, the slant
+    range per side (m), and which pings carry which trait (``gaps``: the runs of aerated
+    water, where the pick must fail)."""
+
+    rows: np.ndarray
+    altitudes: np.ndarray
+    stamps: np.ndarray
+    slant_range: float
+    slant_resolution: float
+    wreck: slice
+    targets: tuple[slice, ...]
+    gaps: tuple[slice, ...]
+
+
+def seabat_survey(pings: int = 1033, samples: int = 1024, seed: int = 11) -> SeabatSurvey:
+    """A SeaBat-type line: a 90 deg beam tilted 30 deg that sees nadir (a sharp specular echo
+    at ``h``), over a floor whose altitude varies by 1.5 m; a wreck 2.5 m tall under the track
+    (25 pings); water-column targets crossing the first return (a school over both sides from
+    0.85 h to 1.05 h, a fish on one side); and runs of 1 to 15 pings of aerated water where no
+    first return stands out (every 40 pings or so, 160 pings in all)."""
+    from sss_canonical_ros.sim import SurveyOptions, simulate_survey
+
+    o = SurveyOptions(lines=1, pings=pings, samples=samples, slant_range=40.0, blocks=20,
+                      altitudes=(8.0,), altitude_amplitude=1.5, beam_width_deg=90.0,
+                      depression_deg=30.0, seed=seed)
+    line = simulate_survey(o).lines[0]
+    h, dr = line.altitudes, o.slant_resolution
+    rows = nadir_echo(line.raw.astype(np.float64), h, dr, seed=seed)
+    wreck = slice(pings // 3, pings // 3 + 25)
+    rows = wreck_echo(rows, h, dr, wreck, height=2.5, seed=seed + 1)
+    school = slice(int(0.55 * pings), int(0.55 * pings) + 30)
+    rows = water_column_target(rows, h, dr, school, side=0, start=0.85, stop=1.05, seed=seed + 2)
+    rows = water_column_target(rows, h, dr, school, side=1, start=0.85, stop=1.05, seed=seed + 3)
+    fish = slice(int(0.75 * pings), int(0.75 * pings) + 12)
+    rows = water_column_target(rows, h, dr, fish, side=1, start=0.6, stop=0.95,
+                               level_ratio=2.0, seed=seed + 4)
+    rng = np.random.default_rng(seed + 5)
+    gaps, at = [], 20
+    while at < pings - 20:
+        run = int(rng.integers(1, 16))
+        gaps.append(slice(at, at + run))
+        rows = aerated_water(rows, h, dr, gaps[-1], seed=seed + 6 + len(gaps))
+        at += run + int(rng.integers(25, 45))
+    return SeabatSurvey(quantise(rows, "u1"), h, line.stamps, o.slant_range, dr, wreck,
+                        (school, fish), tuple(gaps))
 
 
 def downsample(rows: np.ndarray, factor: int) -> np.ndarray:
