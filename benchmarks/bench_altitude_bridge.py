@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import statistics
 import sys
 import tempfile
 import time
@@ -99,17 +100,19 @@ def main(argv: list[str] | None = None) -> int:
         files = surveys(Path(tmp))
         rows = []
         for name, (path, truth) in files.items():
-            rows.append(row(name, "before", *offline(path, 0.0)[:1], truth,
-                            offline(path, 0.0)[1]))
-            rows.append(row(name, "offline", *offline(path, 2.0)[:1], truth,
-                            offline(path, 2.0)[1]))
-            rows.append(row(name, "live", *live(path)[:1], truth, live(path)[1]))
+            for rule, (alt, bridged) in (("before", offline(path, 0.0)),
+                                         ("offline", offline(path, 2.0)),
+                                         ("live", live(path))):
+                rows.append(row(name, rule, alt, truth, bridged))
         print(table(["survey", "rule", "written", "%", "bridged", "median |err| m",
                      "% of h", "p95 |err| m", "max m"], rows))
         path = files["seabat-sim"][0]
         t0 = time.perf_counter()
-        base = median_time(lambda: offline(path, 0.0), args.repeats)
-        with_bridge = median_time(lambda: offline(path, 2.0), args.repeats)
+        runs: dict[float, list[float]] = {0.0: [], 2.0: []}
+        for _ in range(args.repeats):  # interleaved: a shared machine's load hits both alike
+            for bridge_time, times in runs.items():
+                times.append(median_time(lambda b=bridge_time: offline(path, b), 1))
+        base, with_bridge = (statistics.median(runs[b]) for b in (0.0, 2.0))
         n = files["seabat-sim"][1].size
         print(f"\nreading seabat-sim ({n} pings, altitude_source sonar), median of "
               f"{args.repeats}: without the bridge {1e3 * base / n:.3f} ms/ping, with it "

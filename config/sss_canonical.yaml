@@ -20,6 +20,7 @@ sss_canonical:
     max_altitude_age: 1.0       # s the newest altitude may be held for later pings; [0, 3600]
     altitude_source: topic_then_sonar  # topic | sonar (first seafloor return) | topic_then_sonar
     sonar_calibration: true     # topic_then_sonar: the sonar's model learns from the topic
+    sonar_bridge_time: 2.0      # s a failed sonar pick is bridged from confident ones; [0, 60]
     input_layout: row           # row: one display row | rows: height 2, port then starboard
     # --- pose and attitude (docs/spec.md section 6.1) ---------------------------------------
     pose_topic: ""              # the vehicle's pose; empty: none (pings carry no pose)

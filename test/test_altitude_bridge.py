@@ -45,7 +45,7 @@ def test_robust_level_is_not_pulled_by_a_target(seed, n, share, offset):
     rng = np.random.default_rng(seed)
     t = np.sort(rng.uniform(-2.0, 2.0, n))
     y = 8.0 - 0.2 * t + rng.normal(0.0, 0.03, n)
-    hit = rng.random(n) < share
+    hit = rng.choice(n, size=int(share * n), replace=False)
     y[hit] += math.copysign(0.5 + 2.5 * abs(offset) / 3.0, offset or 1.0)
     assert abs(robust_level(t, y, 0.0) - 8.0) < 0.08
 

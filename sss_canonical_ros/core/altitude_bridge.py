@@ -17,7 +17,7 @@ picks around it, never further than ``sonar_bridge_time`` seconds from one:
   time.
 
 The line is robust (:func:`robust_level`): Theil-Sen to start, then Tukey-biweight reweighting
-with the scale of the picks' own scatter (floored at :data:`MIN_SCALE` of the altitude), so a
+with the scale of the picks' own scatter (at least :data:`MIN_SCALE` of the altitude), so a
 wreck or a water-column target that pulled a few picks next to the gap does not pull the
 bridge. Accepted picks are never changed: only pings without one are bridged, and they are
 counted (``altitude_bridged``).
@@ -53,6 +53,7 @@ __all__ = [
     "AltitudePredictor",
     "bridge_anchor",
     "robust_level",
+    "robust_line",
     "wants_bridge",
 ]
 
@@ -60,9 +61,9 @@ __all__ = [
 FIT_SPAN = 2.0
 #: Pings that may wait for the picks after their gap (bounds the offline lag in memory).
 MAX_WAITING = 2048
-#: The robust scale of the picks is at least this fraction of the altitude (a first return
-#: is sampled to a few centimetres; 2 % keeps a handful of equal picks from rejecting all else).
-MIN_SCALE = 0.02
+#: The robust scale of the picks is at least this fraction of the altitude, and 2 cm: a
+#: handful of equal picks (a quantised first return) must not reject every other one.
+MIN_SCALE = 0.005
 _BIWEIGHT = 4.685  # Tukey's constant, in robust scales
 _ITERATIONS = 5
 
@@ -80,35 +81,40 @@ def robust_level(times: np.ndarray, values: np.ndarray, at: float) -> float:
     >>> round(robust_level(t, y, 12.0), 6)
     6.2
     """
+    level, slope = robust_line(times, values, at)
+    return level
+
+
+def robust_line(times: np.ndarray, values: np.ndarray, at: float) -> tuple[float, float]:
+    """``(level at `at`, slope)`` of :func:`robust_level`'s line (slope 0 for one point)."""
     t = np.asarray(times, dtype=np.float64)
     y = np.asarray(values, dtype=np.float64)
     if t.size == 0:
-        return math.nan
+        return math.nan, 0.0
     if t.size == 1 or float(np.ptp(t)) == 0.0:
-        return float(np.median(y))
+        return float(np.median(y)), 0.0
     dt = t - at
     i, j = np.triu_indices(t.size, k=1)
     span = dt[j] - dt[i]
     keep = span != 0
     slope = float(np.median((y[j] - y[i])[keep] / span[keep]))
     level = float(np.median(y - slope * dt))
-    floor = MIN_SCALE * max(abs(level), 1.0)
+    floor = max(MIN_SCALE * abs(level), 0.02)
     for _ in range(_ITERATIONS):
         r = y - (level + slope * dt)
         scale = max(1.4826 * float(np.median(np.abs(r))), floor)
         u = r / (_BIWEIGHT * scale)
         w = np.where(np.abs(u) < 1.0, (1.0 - u * u) ** 2, 0.0)
-        if float(w.sum()) <= 0.0 or np.count_nonzero(w) < 2:
+        total = float(w.sum())
+        if total <= 0.0 or np.count_nonzero(w) < 2:
             break
-        mean_t = float(np.average(dt, weights=w))
-        var_t = float(np.average((dt - mean_t) ** 2, weights=w))
+        mean_t, mean_y = float(w @ dt) / total, float(w @ y) / total
+        var_t = float(w @ (dt - mean_t) ** 2) / total
         if var_t <= 0.0:
-            level = float(np.average(y, weights=w))
-            slope = 0.0
-            break
-        slope = float(np.average((dt - mean_t) * y, weights=w)) / var_t
-        level = float(np.average(y, weights=w)) - slope * mean_t
-    return level
+            return mean_y, 0.0
+        slope = float(w @ ((dt - mean_t) * y)) / total / var_t
+        level = mean_y - slope * mean_t
+    return level, slope
 
 
 def bridge_anchor(sonar: SonarAltitude | None) -> float:
@@ -177,6 +183,8 @@ class AltitudeBridge:
         self._waiting: deque[_Waiting] = deque()
         self._picks = _Picks()
         self._newest = -math.inf
+        self._line_of = (math.nan, math.nan)  # the gap (previous, next pick) of the line
+        self._line = (math.nan, math.nan, 0.0)  # its (stamp, level there, slope)
         self.bridged = 0  # pings given an altitude
 
     def push(self, key: int, stamp: float, anchor: float, wants: bool
@@ -229,9 +237,13 @@ class AltitudeBridge:
         t_next = float(times[after][0]) if after.any() else math.inf
         if min(stamp - t_prev, t_next - stamp) > self.max_time:
             return math.nan  # too far from any confident pick
-        use = ((times <= t_prev) & (times >= t_prev - FIT_SPAN)) | (
-            (times >= t_next) & (times <= t_next + FIT_SPAN))
-        return robust_level(times[use], values[use], stamp)
+        if self._line_of != (t_prev, t_next):  # one line serves every ping of a gap
+            use = ((times <= t_prev) & (times >= t_prev - FIT_SPAN)) | (
+                (times >= t_next) & (times <= t_next + FIT_SPAN))
+            self._line_of = (t_prev, t_next)
+            self._line = (stamp, *robust_line(times[use], values[use], stamp))
+        at, level, slope = self._line
+        return level + slope * (stamp - at)
 
 
 class AltitudePredictor:
