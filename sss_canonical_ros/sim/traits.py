@@ -158,7 +158,7 @@ def seabat_survey(pings: int = 1033, samples: int = 1024, seed: int = 11) -> Sea
     at ``h``), over a floor whose altitude varies by 1.5 m; a wreck 2.5 m tall under the track
     (25 pings); water-column targets crossing the first return (a school over both sides from
     0.85 h to 1.05 h, a fish on one side); and runs of 1 to 15 pings of aerated water where no
-    first return stands out (every 40 pings or so, 160 pings in all)."""
+    first return stands out (every 40 pings or so: 24 runs, 182 pings)."""
     from sss_canonical_ros.sim import SurveyOptions, simulate_survey
 
     o = SurveyOptions(lines=1, pings=pings, samples=samples, slant_range=40.0, blocks=20,
