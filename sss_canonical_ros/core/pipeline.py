@@ -14,7 +14,10 @@ Per ping, in order:
    :class:`~sss_canonical_ros.core.altitude.AltitudeBuffer`), the sonar's own first-return
    estimate (:class:`~sss_canonical_ros.core.bottom.SonarAltitudeEstimator`, one per slant
    resolution, fed every ping in order so it is warm when needed; with the pitch where the
-   input records it), or the topic's with the sonar's where the topic has none.
+   input records it), or the topic's with the sonar's where the topic has none. A live
+   pipeline (the node) predicts the sonar's altitude over a failed pick from the picks before
+   it (core.altitude_bridge); offline readers bridge it after the decision, with the picks
+   after the gap too (io.survey).
 3. **Pose** (docs/spec.md section 6.1): the adapter's
    :class:`~sss_canonical_ros.core.pose.PoseLookup` at the ping's stamp (from its
    :class:`~sss_canonical_ros.core.pose.PoseBuffer`, or the XTF ping's own record). A ping
