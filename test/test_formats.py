@@ -134,9 +134,10 @@ def test_batch_finds_inputs_by_content(tmp_path):
     _xtf(archive / "line_c.XTF")
     (archive / "notes.txt").write_text("not a survey")
     (archive / "lowrance.sl2").write_bytes(FOREIGN["lowrance.sl2"][0])
+    (archive / "damaged.xtf").write_bytes(b"not an XTF file at all")  # found: it will fail
     found = find_inputs([archive], tmp_path / "out")
     assert [(i.path.name, i.missing) for i in found] == [
-        ("LINE_B", ""), ("bag_a", ""), ("line_c.XTF", "")]
+        ("LINE_B", ""), ("bag_a", ""), ("damaged.xtf", ""), ("line_c.XTF", "")]
     given = find_inputs([archive / "lowrance.sl2", archive / "notes.txt"], tmp_path / "out")
     assert "is a Lowrance SL2 log: not read by this version" in given[0].missing
     assert "its content matches no known format" in given[1].missing

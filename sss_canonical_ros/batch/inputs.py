@@ -13,7 +13,7 @@ from pathlib import Path
 
 from sss_canonical_ros import __version__
 from sss_canonical_ros.errors import SssCanonicalError
-from sss_canonical_ros.io.formats import InputFormat, input_format, sniff
+from sss_canonical_ros.io.formats import InputFormat, input_format, recognise
 
 __all__ = ["BatchInput", "find_inputs", "input_hash", "is_survey"]
 
@@ -36,9 +36,10 @@ class BatchInput:
 
 
 def is_survey(path: Path) -> bool:
-    """A rosbag2 folder, or an MCAP or XTF file told by its content (io.formats)."""
+    """A rosbag2 folder, or an MCAP or XTF file told by its content, or by its extension
+    where the content says nothing (io.formats: a damaged survey is found, and fails)."""
     try:
-        return sniff(path) in _FOUND
+        return recognise(path) in _FOUND
     except SssCanonicalError:  # not a regular file, or unreadable: not a survey to run
         return False
 

@@ -49,6 +49,7 @@ __all__ = [
     "UnreadableInputError",
     "accepted_inputs",
     "input_format",
+    "recognise",
     "sniff",
 ]
 
@@ -165,6 +166,15 @@ def sniff(path: str | Path) -> InputFormat | None:
     return _by_content(head, size, p.suffix.lower())
 
 
+def recognise(path: str | Path) -> InputFormat | None:
+    """:func:`sniff`'s format, else (a file whose content says nothing) its extension's."""
+    p = Path(path)
+    found = sniff(p)
+    if found is None and p.is_file():
+        found = _EXTENSIONS.get(p.suffix.lower())
+    return found
+
+
 class UnreadableInputError(SssCanonicalError):
     """An input this version does not read; the message says what it is and what is read."""
 
@@ -179,9 +189,7 @@ def input_format(path: str | Path) -> InputFormat:
     p = Path(path)
     if not p.exists():
         raise UnreadableInputError(f"{p} does not exist")
-    found = sniff(p)
-    if found is None and p.is_file():
-        found = _EXTENSIONS.get(p.suffix.lower())
+    found = recognise(p)
     if found is not None and found.read:
         return found
     read = f"(formats read: {accepted_inputs()})"

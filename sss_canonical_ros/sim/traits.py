@@ -30,6 +30,7 @@ True
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -85,17 +86,27 @@ def water_column_target(rows: np.ndarray, altitudes: np.ndarray, slant_resolutio
     """Float copy of ``rows`` with a bright target from ``start * h`` to ``stop * h`` in the
     water column of ``side`` (0 port, 1 starboard) over ``pings``, at ``level_ratio`` times
     the floor's median level."""
+    return _echo_band(rows, altitudes, slant_resolution, pings, (side,),
+                      lambda h, r: (r >= start * h) & (r <= stop * h), level_ratio, seed)
+
+
+def _echo_band(rows: np.ndarray, altitudes: np.ndarray, slant_resolution: float,
+               pings: slice, sides: tuple[int, ...],
+               band: Callable[[float, np.ndarray], np.ndarray], level_ratio: float,
+               seed: int) -> np.ndarray:
+    """Float copy of ``rows`` where, over ``pings`` on ``sides`` (0 port, 1 starboard), the
+    samples ``band(h, r)`` selects echo 4-look speckle at ``level_ratio`` times the floor's
+    median level over [1.3 h, 2 h]."""
     rng = np.random.default_rng(seed)
     out = np.array(rows, dtype=np.float64)
-    n = out.shape[1] // 2
-    r = _ranges(n, slant_resolution)
-    target_side = _sides(out)[side]
-    for i in range(*pings.indices(out.shape[0])):
-        h = altitudes[i]
-        x = target_side[i]
-        level = float(np.median(x[(r >= 1.3 * h) & (r <= 2.0 * h)]))
-        band = (r >= start * h) & (r <= stop * h)
-        x[band] = level_ratio * level * rng.gamma(4.0, 0.25, size=int(band.sum()))
+    r = _ranges(out.shape[1] // 2, slant_resolution)
+    views = _sides(out)
+    for side in sides:
+        for i in range(*pings.indices(out.shape[0])):
+            h, x = altitudes[i], views[side][i]
+            level = float(np.median(x[(r >= 1.3 * h) & (r <= 2.0 * h)]))
+            mask = band(h, r)
+            x[mask] = level_ratio * level * rng.gamma(4.0, 0.25, size=int(mask.sum()))
     return out
 
 
@@ -105,35 +116,19 @@ def wreck_echo(rows: np.ndarray, altitudes: np.ndarray, slant_resolution: float,
     """Float copy of ``rows`` with an object ``height`` m tall under the track over ``pings``:
     on both sides a return from ``h - height`` over ``length * h`` of slant range (its top
     and flanks), ``level_ratio`` times the floor's median level, ahead of the floor's own."""
-    rng = np.random.default_rng(seed)
-    out = np.array(rows, dtype=np.float64)
-    n = out.shape[1] // 2
-    r = _ranges(n, slant_resolution)
-    for side in _sides(out):
-        for i in range(*pings.indices(out.shape[0])):
-            h, x = altitudes[i], side[i]
-            level = float(np.median(x[(r >= 1.3 * h) & (r <= 2.0 * h)]))
-            top = max(h - height, 0.2 * h)
-            band = (r >= top) & (r <= top + length * h)
-            x[band] = level_ratio * level * rng.gamma(4.0, 0.25, size=int(band.sum()))
-    return out
+    def band(h: float, r: np.ndarray) -> np.ndarray:
+        top = max(h - height, 0.2 * h)
+        return (r >= top) & (r <= top + length * h)
+
+    return _echo_band(rows, altitudes, slant_resolution, pings, (0, 1), band, level_ratio, seed)
 
 
 def aerated_water(rows: np.ndarray, altitudes: np.ndarray, slant_resolution: float,
                   pings: slice, *, level_ratio: float = 1.0, seed: int = 3) -> np.ndarray:
     """Float copy of ``rows`` whose water column (from the first sample to ``h``) over
     ``pings`` echoes at ``level_ratio`` times the floor's median level on both sides."""
-    rng = np.random.default_rng(seed)
-    out = np.array(rows, dtype=np.float64)
-    n = out.shape[1] // 2
-    r = _ranges(n, slant_resolution)
-    for side in _sides(out):
-        for i in range(*pings.indices(out.shape[0])):
-            h, x = altitudes[i], side[i]
-            level = float(np.median(x[(r >= 1.3 * h) & (r <= 2.0 * h)]))
-            water = r < h
-            x[water] = level_ratio * level * rng.gamma(4.0, 0.25, size=int(water.sum()))
-    return out
+    return _echo_band(rows, altitudes, slant_resolution, pings, (0, 1),
+                      lambda h, r: r < h, level_ratio, seed)
 
 
 @dataclass(frozen=True)
