@@ -132,6 +132,8 @@ def test_the_live_prediction_follows_the_trend_and_stops_after_the_time():
     assert math.isnan(pred.predict(2.9 + 1.01))
     pred.add(3.0, math.nan)  # a ping without a pick changes nothing
     assert pred.predict(3.5) == pytest.approx(8.0 + 0.2 * 3.5, abs=1e-9)
+    pred.add(0.5, 4.0)  # time ran back (a bag played again): the track starts afresh
+    assert pred.predict(0.8) == 4.0 and math.isnan(pred.predict(3.5))
 
 
 def test_the_parameter_is_declared_and_refused_when_absurd(tmp_path, capsys):

@@ -149,7 +149,9 @@ class _Picks:
 
     def add(self, stamp: float, value: float) -> None:
         if self.times and stamp < self.times[-1]:
-            return  # out of order: a bridge runs along the track
+            # Time ran back (a bag played again, a clock reset): the track starts afresh.
+            self.times.clear()
+            self.values.clear()
         self.times.append(stamp)
         self.values.append(value)
 
