@@ -146,8 +146,9 @@ def trace_altitude(
     source = SurveySource.of(source).with_params(
         {"altitude_source": AltitudeSource.SONAR.value})
     path = source.path
-    trace = AltitudeTrace(source=str(path), used_pitch=path.suffix.lower() == ".xtf")
+    trace = AltitudeTrace(source=str(path), used_pitch=False)
     with Survey(source, progress=progress) as survey:
+        trace.used_pitch = survey.is_xtf  # told by the content (io.formats)
         for p in survey:
             if p.sonar is None:  # a message that is no ping
                 continue

@@ -52,6 +52,7 @@ from typing import Any
 import numpy as np
 
 from sss_canonical_ros.core.altitude import AltitudeBuffer, AltitudeLookup
+from sss_canonical_ros.core.altitude_bridge import AltitudeBridge, bridge_anchor, wants_bridge
 from sss_canonical_ros.core.bottom import SonarAltitude
 from sss_canonical_ros.core.enums import AltitudeSource, PingStatus, PoseStatus
 from sss_canonical_ros.core.pipeline import PingPipeline
@@ -65,6 +66,7 @@ from sss_canonical_ros.core.pose import (
 )
 from sss_canonical_ros.errors import BagError, PingFormatError, SssCanonicalError
 from sss_canonical_ros.io.bags import open_bag
+from sss_canonical_ros.io.formats import InputFormat, input_format
 from sss_canonical_ros.io.messages import ALTITUDE_TYPES, PING_TYPES, decode_altitude, decode_ping
 from sss_canonical_ros.io.navigation import (
     POSE_TYPES,
@@ -200,6 +202,7 @@ class SurveyPing:
     pose: Pose = NAN_POSE  # the pose at the ping's stamp (NaN fields unless pose_reason is ok)
     pose_reason: PoseStatus = NO_POSE  # ok, no_pose or stale_pose (core.pose)
     roll_deg: float = 0.0  # the roll the beam pattern takes (the pipeline's decision; 0: level)
+    altitude_bridged: bool = False  # the sonar's pick failed: bridged (core.altitude_bridge)
 
     @property
     def has_pose(self) -> bool:
@@ -261,10 +264,10 @@ class Survey:
     """An open survey; iterate it for :class:`SurveyPing` in log-time order (once).
 
     Args:
-        source: the input (a rosbag2 folder, a bare ``.mcap`` file, or an ``.xtf`` file; never
-            modified) and how to read it (:class:`SurveySource`: its parameters, checked here,
-            the topics of a bag, the sidescan channel pair of a dual-frequency XTF file); a
-            plain path reads with every option at its default.
+        source: the input (a rosbag2 folder, a bare MCAP file, or an XTF file, told by their
+            content, io.formats; never modified) and how to read it (:class:`SurveySource`:
+            its parameters, checked here, the topics of a bag, the sidescan channel pair of a
+            dual-frequency XTF file); a plain path reads with every option at its default.
         progress: called as ``progress(pings so far, ping_count)`` after each ping yielded.
 
     After iterating, :attr:`messages_read` says how far it got. Reading a truncated or corrupt
@@ -303,7 +306,9 @@ class Survey:
         self._pose_ignored = 0
         self._poses = PoseBuffer(max_age=self.max_pose_age)
         self._decide = _Decide(self.pipeline)
-        self.is_xtf = self.path.suffix.lower() == ".xtf"
+        #: The input's format, told by its content on opening (io.formats).
+        self.format: InputFormat | None = None
+        self.is_xtf = False
         self.ping_topic = ping_topic
         self.altitude_topic = altitude_topic
         self.ping_type = ""
@@ -324,9 +329,9 @@ class Survey:
     # -- opening -------------------------------------------------------------------------
 
     def __enter__(self) -> Survey:
+        self.format = input_format(self.path)  # refuses what this version does not read
+        self.is_xtf = self.format is InputFormat.XTF
         if self.is_xtf:
-            if not self.path.is_file():
-                raise SssCanonicalError(f"{self.path} does not exist or is not a file")
             if self.ping_topic is not None or self.altitude_topic is not None:
                 raise SssCanonicalError("an XTF file has no topics: drop --ping-topic and "
                                         "--altitude-topic")
@@ -540,7 +545,11 @@ class Survey:
         events = self._xtf_events() if self.is_xtf else self._bag_events()
         # An XTF ping carries its own pose; a bag's pings are associated with the pose topic.
         poses = self._poses if self.has_pose_source and not self.is_xtf else None
-        pings = map(self._decide, _associate(events, self._altitudes, poses))
+        pings: Iterator[SurveyPing] = map(self._decide,
+                                          _associate(events, self._altitudes, poses))
+        bridge = self.pipeline.parameters.sonar_bridge_time
+        if self.altitude_source is not AltitudeSource.TOPIC and bridge > 0:
+            pings = _bridged(pings, AltitudeBridge(bridge))
         return pings if self._progress is None else self._counted(pings, self._progress)
 
     def _counted(self, pings: Iterator[SurveyPing], progress: Callable[[int, int | None], None]
@@ -567,6 +576,31 @@ class _Decide:
                        slant_resolution=d.slant_resolution, topic_altitude=d.topic_altitude,
                        sonar=d.sonar, slant_resolution_from=d.slant_resolution_from,
                        roll_deg=d.roll_deg)
+
+
+def _bridged(pings: Iterator[SurveyPing], bridge: AltitudeBridge) -> Iterator[SurveyPing]:
+    """The pings in their order, those whose sonar pick failed bridged over the track
+    (core.altitude_bridge: the picks before and after the gap; a fixed lag)."""
+    waiting: dict[int, SurveyPing] = {}
+
+    def out(done: list[tuple[int, float]]) -> Iterator[SurveyPing]:
+        for key, altitude in done:
+            p = waiting.pop(key)
+            if math.isfinite(altitude):
+                p = replace(p, altitude=altitude, reason=PingStatus.OK,
+                            altitude_from=AltitudeSource.SONAR, altitude_bridged=True)
+            yield p
+
+    try:
+        for n, p in enumerate(pings):
+            waiting[n] = p
+            wants = p.reason != BAD_MESSAGE and wants_bridge(p.sonar, p.reason, p.altitude_from)
+            yield from out(bridge.push(n, ns_to_seconds(p.stamp_ns), bridge_anchor(p.sonar),
+                                       wants))
+    except SssCanonicalError:  # a fault of the input after these pings: they are still whole
+        yield from out(bridge.flush())
+        raise
+    yield from out(bridge.flush())
 
 
 def _associate(events: Iterator[SurveyPing | _Altitude | _Pose], buffer: AltitudeBuffer,

@@ -107,6 +107,7 @@ class _Run:
         if ping.ok:
             summary.sonar_altitudes += ping.altitude_from is AltitudeSource.SONAR
             summary.topic_altitudes += ping.altitude_from is AltitudeSource.TOPIC
+            summary.bridged_altitudes += ping.altitude_bridged
             self.pipe.add(ping)
         else:
             summary.skipped[ping.reason] = summary.skipped.get(ping.reason, 0) + 1
