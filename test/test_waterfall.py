@@ -66,3 +66,29 @@ def test_wrong_width_is_refused() -> None:
         w.push(np.zeros(4))
     with pytest.raises(ValueError, match="height and width"):
         Waterfall(0, 5)
+
+
+def test_a_height_that_changes_the_stride_keeps_the_rows_shrunk_as_push_would() -> None:
+    # Issue reproduction: Waterfall(500, 2458), one push, resized(20000) raised "could not
+    # broadcast input array from shape (0,2458) into shape (0,820)" and killed the live node.
+    rng = np.random.default_rng(3)
+    w = Waterfall(500, 2458)
+    rows = rng.random((3, 2458)).astype(np.float32)
+    rows[:, :700] = np.nan  # a nadir gap: blocks without finite bins stay NaN
+    for r in rows:
+        w.push(r)
+    tall = w.resized(20000)
+    assert tall.stride > 1 and tall.columns < 2458 and tall.version == 3
+    direct = Waterfall(20000, 2458)
+    for r in rows:
+        direct.push(r)
+    np.testing.assert_array_equal(tall.window().rows[:3], direct.window().rows[:3])
+    assert np.isnan(tall.window().rows[3:]).all()
+    tall.push(rows[0])  # and it keeps taking rows of the grid's width
+    assert tall.version == 4
+    # Back to a height that keeps rows whole: rows shrunk before cannot be restored exactly,
+    # so it starts empty, at the right width, and takes whole rows again.
+    short = tall.resized(500)
+    assert short.stride == 1 and short.columns == 2458 and np.isnan(short.window().rows).all()
+    short.push(rows[1])
+    np.testing.assert_array_equal(short.window().rows[0], rows[1])

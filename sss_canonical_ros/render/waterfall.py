@@ -150,8 +150,11 @@ class Waterfall:
         out = Waterfall(height, self.width)
         keep = snap.rows[: min(height, self.height, snap.version)]
         if out.stride != self.stride:
-            # The rows kept were shrunk by another factor: start empty rather than guess.
-            keep = keep[:0]
+            # A new height can change the stride the memory budget allows. Whole rows are
+            # shrunk as push() shrinks them; rows shrunk by another factor cannot be re-shrunk
+            # exactly, so the new waterfall starts empty rather than guess.
+            keep = (_shrink(keep, out.stride, out.columns) if self.stride == 1
+                    else np.empty((0, out.columns), np.float32))
         out._rows[: keep.shape[0]] = keep[::-1]  # oldest first into slots 0..k-1
         out._next = keep.shape[0] % height
         out._version, out._tag = snap.version, snap.tag
@@ -159,13 +162,13 @@ class Waterfall:
 
 
 def _shrink(row: np.ndarray, stride: int, columns: int) -> np.ndarray:
-    """``(width,)`` -> ``(columns,)`` float32: the mean of the finite values of each block of
-    ``stride`` columns (NaN where a block has none); the last block may be shorter."""
-    padded = np.full(columns * stride, np.nan, dtype=np.float32)
-    padded[: row.shape[0]] = row
-    blocks = padded.reshape(columns, stride)
+    """``(..., width)`` -> ``(..., columns)`` float32: the mean of the finite values of each
+    block of ``stride`` columns (NaN where a block has none); the last block may be shorter."""
+    padded = np.full((*row.shape[:-1], columns * stride), np.nan, dtype=np.float32)
+    padded[..., : row.shape[-1]] = row
+    blocks = padded.reshape(*row.shape[:-1], columns, stride)
     finite = np.isfinite(blocks)
-    count = finite.sum(axis=1)
-    total = np.where(finite, blocks, 0.0).sum(axis=1, dtype=np.float64)
+    count = finite.sum(axis=-1)
+    total = np.where(finite, blocks, 0.0).sum(axis=-1, dtype=np.float64)
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(count > 0, total / np.maximum(count, 1), np.nan).astype(np.float32)
