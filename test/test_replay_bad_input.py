@@ -199,6 +199,8 @@ def test_no_altitude_topic(tmp_path, capsys):
     [(["-p", "ground_resolution:=-1"], "ground_resolution must be in"),
      (["-p", "lambertian_law:=cos3"], "lambertian_law must be one of"),
      (["-p", "bogus:=1"], "unknown parameter bogus"),
+     (["-p", "lamberian_law:=cos"],
+      "unknown parameter lamberian_law (did you mean 'lambertian_law'?)"),
      (["-p", "no_separator"], "NAME:=VALUE"),
      (["--jobs", "0"], "--jobs must be >= 1"),
      (["--png-width", "0"], "--png-width must be >= 1")],
@@ -206,6 +208,18 @@ def test_no_altitude_topic(tmp_path, capsys):
 def test_refused_parameters(tmp_path, bag, capsys, args, words):
     assert main(["replay", str(bag), "-o", str(tmp_path / "out"), *args]) == 1
     assert words in _error_line(capsys)
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_typo_in_the_params_file_is_refused_with_the_name_it_is_closest_to(
+        tmp_path, bag, capsys):
+    params = tmp_path / "p.yaml"
+    params.write_text("sss_canonical:\n  ros__parameters:\n    lamberian_law: cos\n"
+                      "    altitude_sourc: topic\n")
+    assert main(["replay", str(bag), "-o", str(tmp_path / "out"), "--params", str(params)]) == 1
+    line = _error_line(capsys)
+    assert ("unknown parameter altitude_sourc (did you mean 'altitude_source'?), "
+            "lamberian_law (did you mean 'lambertian_law'?); known: ") in line
     assert not (tmp_path / "out").exists()
 
 

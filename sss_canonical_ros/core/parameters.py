@@ -18,6 +18,7 @@ from typing import Any
 
 from sss_canonical_ros.core.config import CanonicalConfig
 from sss_canonical_ros.core.enums import AltitudeSource, AltitudeType, InputLayout, Law, PoseType
+from sss_canonical_ros.core.spelling import did_you_mean
 from sss_canonical_ros.errors import ConfigError
 
 __all__ = [
@@ -232,9 +233,8 @@ def validate_parameters(values: Mapping[str, object]) -> dict[str, ParameterValu
     """
     unknown = sorted(set(values) - set(_BY_NAME))
     if unknown:
-        raise ConfigError(
-            f"unknown parameter {', '.join(unknown)}; known: {', '.join(_BY_NAME)}"
-        )
+        named = ", ".join(f"{name}{did_you_mean(name, _BY_NAME)}" for name in unknown)
+        raise ConfigError(f"unknown parameter {named}; known: {', '.join(_BY_NAME)}")
     merged = dict(DEFAULTS)
     for name, value in values.items():
         merged[name] = _BY_NAME[name].check(_plain(value) if isinstance(value, Enum) else value)
