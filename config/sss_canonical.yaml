@@ -26,9 +26,11 @@ sss_canonical:
     pose_type: odometry         # odometry (nav_msgs/Odometry) | pose_stamped (geometry_msgs)
     max_pose_age: 1.0           # s the newest pose may be held for later pings; [0, 3600]
     use_attitude: true          # tilt each side's beam pattern by the pose's roll
+    world_frame: map            # TF frame of the poses out when theirs is none (XTF, EPSG:...)
     # --- the waterfall -----------------------------------------------------------------------
     waterfall_height: 500       # pings shown, newest on top; [1, 20000]
     waterfall_rate: 2.0         # Hz, published only when it changed; [0.01, 100]
+    publish_cloud: true         # sss/canonical/cloud: PointCloud2 of each ping (node only)
     # --- QoS (read at start only): inputs are best-effort sensor data, outputs reliable ------
     # qos_overrides:
     #   /sss/raw:

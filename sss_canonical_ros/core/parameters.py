@@ -25,6 +25,7 @@ __all__ = [
     "DEFAULTS",
     "NODE_NAME",
     "PARAMETERS",
+    "TF_FRAME_NAME",
     "ParameterSpec",
     "ParameterValue",
     "Parameters",
@@ -89,6 +90,8 @@ ParameterValue = float | int | str | bool
 
 #: A ROS 2 topic name (relative, absolute or private), or empty.
 _TOPIC_NAME = r"(|[~/]?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*|~)"
+#: A TF frame name (tf2 refuses a leading slash): ``map``, ``utm``, ``auv/odom``.
+TF_FRAME_NAME = r"[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*"
 
 
 def _declare(default: ParameterValue, description: str, low: float | None = None,
@@ -166,6 +169,11 @@ class Parameters:
     use_attitude: bool = _declare(
         True, "Tilt each side's beam pattern by the pose's roll (depression - roll on port, "
         "+ roll on starboard) when the pose has an orientation.")
+    world_frame: str = _declare(
+        "map", "TF frame of the canonical pings' poses when the poses' own frame is not a TF "
+        "frame (an XTF's navigation, or a CRS such as EPSG:32619 as frame id; docs/spec.md "
+        "section 6.1).", pattern=(TF_FRAME_NAME, "a TF frame name (letters, digits, _ and /, "
+                                  "no leading /)"))
     input_layout: InputLayout = _declare(
         InputLayout.ROW, "row: one display row (height 1); rows: height 2, port then "
         "starboard, each near to far.")
@@ -173,6 +181,9 @@ class Parameters:
         500, "Canonical pings kept in the published waterfall.", 1, 20000)
     waterfall_rate: float = _declare(
         2.0, "Waterfall publication rate when it has changed, Hz.", 0.01, 100.0)
+    publish_cloud: bool = _declare(
+        True, "Publish each canonical ping as a PointCloud2 on sss/canonical/cloud (live node "
+        "only): one point per finite bin at its ground position in the ping's frame.")
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, object]) -> Parameters:

@@ -104,6 +104,9 @@ TOPICS: tuple[Topic, ...] = (
           INPUT, "altitude above the seafloor, m (altitude_type)"),
     Topic("sss/canonical", Direction.OUT, "sensor_msgs/msg/Image", OUTPUT,
           "32FC1 canonical row per ping, the input's header, NaN where no data"),
+    Topic("sss/canonical/cloud", Direction.OUT, "sensor_msgs/msg/PointCloud2", OUTPUT,
+          "the canonical row as points in the ping's frame (x forward, y port, z up): each "
+          "finite bin at (0, ground range, -altitude) with its intensity (publish_cloud)"),
     Topic("sss/waterfall", Direction.OUT, "sensor_msgs/msg/Image", OUTPUT,
           "mono8 picture of the last waterfall_height rows, newest in row 0"),
     Topic("sss/altitude_estimate", Direction.OUT, "sensor_msgs/msg/Range", OUTPUT,

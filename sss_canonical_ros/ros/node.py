@@ -60,7 +60,7 @@ from rclpy.qos import (
     ReliabilityPolicy,
 )
 from rclpy.qos_overriding_options import InvalidQosOverridesError, QoSOverridingOptions
-from sensor_msgs.msg import Image, Range
+from sensor_msgs.msg import Image, PointCloud2, PointField, Range
 from std_msgs.msg import Float32, Float64, Header
 
 from sss_canonical_ros.core.altitude import (
@@ -71,7 +71,9 @@ from sss_canonical_ros.core.altitude import (
     stamp_gap_hint,
 )
 from sss_canonical_ros.core.bottom import range_fields
+from sss_canonical_ros.core.describe import describe_grid, describe_parameters
 from sss_canonical_ros.core.enums import AltitudeSource
+from sss_canonical_ros.core.frames import pose_frame_id
 from sss_canonical_ros.core.geometry import GroundGrid
 from sss_canonical_ros.core.parameters import (
     NODE_NAME,
@@ -85,9 +87,11 @@ from sss_canonical_ros.core.stats import PingStats
 from sss_canonical_ros.core.transform import ground_grid_for
 from sss_canonical_ros.errors import ConfigError, GridError, PingFormatError
 from sss_canonical_ros.io.altitude_msgs import altitude_sample, stamp_seconds
+from sss_canonical_ros.io.cloud import cloud_fields, port_positive_offsets
 from sss_canonical_ros.io.navigation import POSE_TYPES, decode_pose
 from sss_canonical_ros.io.pings import canonical_image_fields, image_to_ping, mono8_image_fields
 from sss_canonical_ros.render.waterfall import Waterfall
+from sss_canonical_ros.ros.checks import check_topic_name, undeclared_overrides
 from sss_canonical_ros.ros.interface import (
     INPUT,
     OUTPUT,
@@ -188,12 +192,14 @@ class SssCanonicalNode(Node):
         self._last_header = Header()
         self._published: tuple[Waterfall | None, int] = (None, 0)
         self._samples_per_side = 0  # of the last ping read, to check new parameters against
+        self._cloud_offsets: tuple[GroundGrid | None, np.ndarray] = (None, np.zeros(0))
 
         try:
             self._canonical_pub = self._publisher(Image, "sss/canonical")
             self._waterfall_pub = self._publisher(Image, "sss/waterfall")
             self._estimate_pub = self._publisher(Range, "sss/altitude_estimate")
             self._pose_pub = self._publisher(PoseStamped, "sss/canonical_pose")
+            self._cloud_pub = self._publisher(PointCloud2, "sss/canonical/cloud")
             self._diagnostics_pub = self.create_publisher(
                 DiagnosticArray, "/diagnostics", _profile(topic("/diagnostics").qos))
             # The altitude and pose subscriptions are created first so that, when one of them
@@ -215,11 +221,14 @@ class SssCanonicalNode(Node):
             1.0 / self._params.waterfall_rate, self._waterfall_wanted.set
         )
         self.add_on_set_parameters_callback(self._on_set_parameters)
+        for warning in undeclared_overrides(self):  # a typo must not pass in silence
+            self.get_logger().warning(warning)
         self.get_logger().info(
             f"canonical transform ready: {self._ping_sub.topic_name} -> "
             f"{self._canonical_pub.topic_name}, altitude {self._altitude_sub.topic_name} "
             f"({self._params.altitude_type})"
         )
+        self.get_logger().info(f"configuration: {describe_parameters(self._params)}")
 
     @property
     def parameters(self) -> Mapping[str, object]:
@@ -258,6 +267,8 @@ class SssCanonicalNode(Node):
                     self.get_logger().warning(self._stamp_hint)  # once: it says what to do
             return
         self._canonical_pub.publish(Image(header=msg.header, **canonical_image_fields(canonical)))
+        if self._params.publish_cloud:
+            self._publish_cloud(msg.header, canonical, choice.altitude)
         if self._pose_sub is not None:
             self._publish_pose(msg.header, choice)
         self._push_waterfall(msg.header, canonical)
@@ -291,6 +302,19 @@ class SssCanonicalNode(Node):
                                           decision.slant_resolution, decision.roll_deg or None)
         return row, lookup, decision
 
+    def _publish_cloud(self, header: Header, canonical: np.ndarray, altitude: float) -> None:
+        """The row as a PointCloud2 in the ping's frame (io/cloud.py) on sss/canonical/cloud."""
+        grid, offsets = self._cloud_offsets
+        if grid != self._pipeline.grid or offsets.shape != canonical.shape:
+            grid = self._pipeline.grid
+            assert grid is not None  # a canonical row has fixed it
+            offsets = port_positive_offsets(grid)
+            self._cloud_offsets = (grid, offsets)
+        fields = cloud_fields(canonical, offsets, altitude)
+        points = [PointField(name=n, offset=o, datatype=t, count=c)
+                  for n, o, t, c in fields.pop("fields")]  # type: ignore[attr-defined]
+        self._cloud_pub.publish(PointCloud2(header=header, fields=points, **fields))
+
     def _publish_pose(self, header: Header, decision: PingDecision) -> None:
         """The ping's pose on ``sss/canonical_pose`` at the ping's stamp, or count its lack."""
         if not decision.has_pose:
@@ -300,7 +324,8 @@ class SssCanonicalNode(Node):
         qx, qy, qz, qw = (float(v) for v in angles_to_quaternion(p.heading_deg, p.roll_deg,
                                                                   p.pitch_deg))
         out = PoseStamped(
-            header=Header(stamp=header.stamp, frame_id=self._pose_frame),
+            header=Header(stamp=header.stamp,
+                          frame_id=pose_frame_id(self._pose_frame, self._params.world_frame)),
             pose=Pose(position=Point(x=p.x, y=p.y, z=0.0),
                       orientation=Quaternion(x=qx, y=qy, z=qz, w=qw)),
         )
@@ -353,6 +378,7 @@ class SssCanonicalNode(Node):
         name = str(self._params.pose_topic)
         if not name:
             return None
+        check_topic_name(self, "pose_topic", name)  # ConfigError at start: refusing to start
         return self._subscription(POSE_MESSAGES[str(self._params.pose_type)], name,
                                   self._on_pose, qos=INPUT)
 
@@ -388,6 +414,8 @@ class SssCanonicalNode(Node):
                 self.get_logger().info(
                     f"canonical grid changed to {canonical.size} bins: waterfall restarted"
                 )
+            if grid is not None and grid != self._waterfall_grid:
+                self.get_logger().info(describe_grid(grid))
             waterfall = Waterfall(self._params.waterfall_height, canonical.size)
             self._waterfall, self._waterfall_grid = waterfall, grid
         waterfall.push(canonical, tag=header)
@@ -451,6 +479,8 @@ class SssCanonicalNode(Node):
             base = self._pending if self._pending is not None else self._params
             try:
                 merged = base.replace(**ours)
+                if "pose_topic" in ours:  # refused now, never when subscribing
+                    check_topic_name(self, "pose_topic", merged.pose_topic)
                 if self._samples_per_side:
                     # The grid these parameters give the pings actually arriving must fit.
                     ground_grid_for(merged.config, self._samples_per_side)
