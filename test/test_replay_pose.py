@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import json
 import math
 import warnings
 
 import numpy as np
 import pytest
+import yaml
 
 from sss_canonical_ros.core import canonicalize
 from sss_canonical_ros.core.parameters import config_from_parameters, validate_parameters
@@ -155,3 +157,49 @@ def test_xtf_replay_pose_is_the_navigation_record(tmp_path, xtf_path):
         assert z["roll_deg"][k] == pytest.approx(r.SensorRoll, abs=1e-5)
         assert z["pitch_deg"][k] == pytest.approx(-r.SensorPitch, abs=1e-5)
     assert not math.isnan(float(z["roll_deg"].min()))
+
+
+def _canonical_pose_frames(path) -> set[str]:
+    with open_bag(path) as bag:
+        return {m.message.header.frame_id for m in bag.messages(["/sss/canonical_pose"])}
+
+
+def _pose_metadata(path) -> dict:
+    info = yaml.safe_load((path / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    return json.loads(info["custom_data"]["sss_canonical.pose"])
+
+
+def test_xtf_poses_go_out_in_world_frame_with_the_crs_in_the_metadata_and_npz(tmp_path,
+                                                                               xtf_path):
+    # The XTF's navigation is UTM: its canonical poses carried "EPSG:32619" as frame id, which
+    # no TF tree knows. They go out in world_frame; the CRS stays in the NPZ and the metadata.
+    replay(xtf_path, tmp_path / "out", npz=tmp_path / "c.npz")
+    assert _canonical_pose_frames(tmp_path / "out") == {"map"}
+    assert _pose_metadata(tmp_path / "out") == {"crs": "EPSG:32619", "frame_id": "map"}
+    z = np.load(tmp_path / "c.npz")
+    assert str(z["crs"]) == "EPSG:32619" and str(z["pose_frame_id"]) == "map"
+    replay(xtf_path, tmp_path / "utm", params={"world_frame": "utm"})
+    assert _canonical_pose_frames(tmp_path / "utm") == {"utm"}
+    assert _pose_metadata(tmp_path / "utm")["frame_id"] == "utm"
+
+
+def test_bag_poses_keep_a_tf_frame_and_lose_a_crs_frame_id(tmp_path):
+    rows, _ = _bag(tmp_path / "in")  # Odometry in frame "map"
+    replay(tmp_path / "in", tmp_path / "out", params={"slant_resolution": 0.05,
+                                                      "pose_topic": "/odom",
+                                                      "world_frame": "utm"})
+    assert _canonical_pose_frames(tmp_path / "out") == {"map"}
+    assert _pose_metadata(tmp_path / "out") == {"crs": "map", "frame_id": "map"}
+    # Poses whose frame id is a CRS (as import-xtf and the simulator write): world_frame.
+    with BagWriter(tmp_path / "in2") as bag:
+        for i in range(10):
+            t = T0_NS + i * 100_000_000
+            bag.write_float32("/altitude", t, 5.0)
+            bag.write_odometry("/odom", t, t, "EPSG:32633", "base", 4e5 + i, 6e6,
+                               angles_to_quaternion(90.0))
+            bag.write_image("/sss/raw", t, t, "sss", ping_image_fields(rows[i], "mono16"))
+    replay(tmp_path / "in2", tmp_path / "out2", npz=tmp_path / "c.npz",
+           params={"slant_resolution": 0.05, "pose_topic": "/odom"})
+    assert _canonical_pose_frames(tmp_path / "out2") == {"map"}
+    assert _pose_metadata(tmp_path / "out2") == {"crs": "EPSG:32633", "frame_id": "map"}
+    assert str(np.load(tmp_path / "c.npz")["crs"]) == "EPSG:32633"

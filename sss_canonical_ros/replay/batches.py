@@ -3,6 +3,7 @@ and the spools."""
 
 from __future__ import annotations
 
+import json
 import time
 from collections import deque
 from pathlib import Path
@@ -12,6 +13,7 @@ import numpy as np
 
 from sss_canonical_ros.core import CanonicalTransform
 from sss_canonical_ros.core.config import CanonicalConfig
+from sss_canonical_ros.core.frames import pose_frame_id
 from sss_canonical_ros.core.geometry import GroundGrid
 from sss_canonical_ros.core.pipeline import PingPipeline
 from sss_canonical_ros.core.pose import angles_to_quaternion
@@ -23,6 +25,7 @@ from sss_canonical_ros.replay.signals import worker_init
 from sss_canonical_ros.replay.summary import (
     CANONICAL_POSE_TOPIC,
     CANONICAL_TOPIC,
+    POSE_METADATA_KEY,
     WATERFALL_TOPIC,
     ReplaySummary,
 )
@@ -85,8 +88,16 @@ class BatchWriter:
                              "altitudes": np.float64, "slant_resolution": np.float64,
                              "position": np.float64, "heading_deg": np.float64,
                              "roll_deg": np.float64, "pitch_deg": np.float64})
-        #: The CRS or frame of the poses (set by the replay once the survey knows it).
+        #: The CRS or frame of the poses (set by the replay once the survey knows it), and
+        #: whether they are an XTF's navigation (never a TF frame: core/frames.py).
         self.crs = ""
+        self.from_navigation = False
+
+    @property
+    def pose_frame_id(self) -> str:
+        """The TF frame the canonical poses are written in (docs/spec.md section 6.1)."""
+        return pose_frame_id(self.crs, self.pipeline.parameters.world_frame,
+                             from_navigation=self.from_navigation)
 
     @property
     def grid(self) -> GroundGrid | None:
@@ -176,8 +187,8 @@ class BatchWriter:
         """The ping's pose on /sss/canonical_pose (docs/spec.md section 6.1), at its stamp."""
         q = tuple(float(v) for v in angles_to_quaternion(p.pose.heading_deg, p.pose.roll_deg,
                                                           p.pose.pitch_deg))
-        self.bag.write_pose_stamped(CANONICAL_POSE_TOPIC, p.log_time_ns, p.stamp_ns, self.crs,
-                                    p.pose.x, p.pose.y, q)
+        self.bag.write_pose_stamped(CANONICAL_POSE_TOPIC, p.log_time_ns, p.stamp_ns,
+                                    self.pose_frame_id, p.pose.x, p.pose.y, q)
         self.summary.poses_written += 1
 
     def _spool(self, batch: list[SurveyPing], rows: np.ndarray, canonical: np.ndarray,
@@ -238,6 +249,9 @@ class BatchWriter:
             self._collect()
         if self._waterfall is not None and self._waterfall.version != self._frame_version:
             self._write_frame()
+        if self.crs:  # the CRS a frame id cannot hold goes into the bag's metadata
+            self.bag.set_custom_data(POSE_METADATA_KEY, json.dumps(
+                {"crs": self.crs, "frame_id": self.pose_frame_id}, sort_keys=True))
 
     def close(self) -> None:
         if self._pool is not None:

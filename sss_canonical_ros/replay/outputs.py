@@ -218,6 +218,7 @@ def write_npz(path: Path, pipe: BatchWriter, values: Mapping, overwrite: bool) -
         # The pose of every row (docs/spec.md section 6.1), NaN where a ping has none.
         "position": meta["position"].reshape(-1, 2),
         "crs": np.array(pipe.crs),
+        "pose_frame_id": np.array(pipe.pose_frame_id if pipe.crs else ""),
         "heading_deg": meta["heading_deg"],
         "roll_deg": meta["roll_deg"],
         "pitch_deg": meta["pitch_deg"],

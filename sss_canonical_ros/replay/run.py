@@ -116,6 +116,7 @@ def replay(
         total = survey.ping_count
         with _bag(output, overwrite, summary) as bag:
             pipe = BatchWriter(survey.pipeline, bag, summary, waterfall, spools, jobs)
+            pipe.from_navigation = survey.is_xtf
             summary.pose_source = survey.has_pose_source
             try:
                 pings = iter(survey)

@@ -11,6 +11,7 @@ from sss_canonical_ros.errors import SssCanonicalError
 __all__ = [
     "CANONICAL_POSE_TOPIC",
     "CANONICAL_TOPIC",
+    "POSE_METADATA_KEY",
     "WATERFALL_TOPIC",
     "ReplayIncomplete",
     "ReplayInterrupted",
@@ -19,6 +20,9 @@ __all__ = [
 
 CANONICAL_TOPIC = "/sss/canonical"
 CANONICAL_POSE_TOPIC = "/sss/canonical_pose"
+#: The canonical bag's ``custom_data`` key for its poses' CRS and TF frame (JSON: ``crs``,
+#: ``frame_id``; docs/spec.md section 6.1).
+POSE_METADATA_KEY = "sss_canonical.pose"
 WATERFALL_TOPIC = "/sss/waterfall"
 
 
