@@ -31,6 +31,11 @@ TOPICS = (
     ("altitude_topic", "altitude", "altitude in (Float32, Float64 or Range: altitude_type)"),
     ("canonical_topic", "sss/canonical", "canonical pings out (32FC1 Image)"),
     ("waterfall_topic", "sss/waterfall", "waterfall out (mono8 Image)"),
+    ("cloud_topic", "sss/canonical/cloud", "canonical pings out as points (PointCloud2)"),
+    ("altitude_estimate_topic", "sss/altitude_estimate", "the sonar's altitude out (Range)"),
+    ("canonical_pose_topic", "sss/canonical_pose", "each canonical ping's pose out "
+     "(PoseStamped; pose_topic set)"),
+    ("diagnostics_topic", "/diagnostics", "status out (DiagnosticArray, 1 Hz)"),
 )
 
 

@@ -45,6 +45,22 @@ def test_launch_file_parses_and_names_the_installed_executable() -> None:
     assert '{"use_sim_time": sim_time in ("true", "1")}' in text
 
 
+def test_the_launch_file_remaps_every_topic_the_node_has() -> None:
+    from sss_canonical_ros.ros.interface import TOPICS
+
+    tree = ast.parse(LAUNCH.read_text(), filename=str(LAUNCH))
+    (assign,) = [n for n in tree.body if isinstance(n, ast.Assign)
+                 and getattr(n.targets[0], "id", "") == "TOPICS"]
+    remapped = ast.literal_eval(assign.value)
+    assert sorted(topic for _, topic, _ in remapped) == sorted(t.name for t in TOPICS)
+    arguments = [arg for arg, _, _ in remapped]
+    assert len(set(arguments)) == len(arguments) and all(a.endswith("_topic") for a in arguments)
+    # Each becomes a launch argument (default: the node's own name) and a remapping.
+    (node,) = _calls(tree, "Node")
+    keywords = {k.arg: k.value for k in node.keywords}
+    assert "for arg, topic, _ in TOPICS" in ast.unparse(keywords["remappings"])
+
+
 def test_launch_description_builds_where_launch_is_installed() -> None:
     if importlib.util.find_spec("launch_ros") is None:
         pytest.skip("launch_ros is not installed here")
