@@ -43,6 +43,7 @@ def _command_line(name, xtf, sim, csv, out):
         "batch": ["batch", str(xtf), "-o", str(out / "batch"), "--workers", "1"],
         "mosaic": ["mosaic", str(xtf), "-o", str(out / "m.tif"), "--resolution", "0.5"],
         "pairs": ["pairs", str(xtf), str(xtf), "-o", str(out / "pairs"), "--size", "8"],
+        "play": ["play", str(xtf), "--rate", "1000", "--topics", "/sss/raw"],  # into DDS
     }[name]
 
 
@@ -105,7 +106,7 @@ def test_progress_draws_a_tqdm_bar_on_stderr_when_forced(name, xtf_path, sim_dir
     args = _command_line(name, xtf_path, sim_dir, annotations, tmp_path)
     assert main([*args, "--progress"]) == 0
     out, err = capsys.readouterr()
-    assert f"{name}:" in err and ("ping" in err or "pair" in err), err
+    assert f"{name}:" in err and ("ping" in err or "pair" in err or "msg" in err), err
     assert out  # the summary is still printed on stdout, the bar never goes there
     assert "\r" not in out
 

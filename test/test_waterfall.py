@@ -69,7 +69,7 @@ def test_wrong_width_is_refused() -> None:
 
 
 def test_a_height_that_changes_the_stride_keeps_the_rows_shrunk_as_push_would() -> None:
-    # Issue reproduction: Waterfall(500, 2458), one push, resized(20000) raised "could not
+    # As found: Waterfall(500, 2458), one push, resized(20000) raised "could not
     # broadcast input array from shape (0,2458) into shape (0,820)" and killed the live node.
     rng = np.random.default_rng(3)
     w = Waterfall(500, 2458)

@@ -46,6 +46,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "batch": (_P + "batch", "many surveys on Dask -> canonical bags, NPZ, manifest"),
     "mosaic": (_P + "mosaic", "surveys with poses -> georeferenced GeoTIFF mosaic"),
     "pairs": (_P + "pairs", "overlapping lines -> co-registered patch pairs"),
+    "play": (_P + "play", "bag or XTF onto ROS 2 topics at its pace (rehearse live)"),
 }
 
 

@@ -50,6 +50,7 @@ Signatures::
     with open_bag(path) as bag:             # BagError if it cannot be opened
         bag.topics -> {topic: TopicInfo(topic, msgtype, count)}
         bag.messages(topics) -> Iterator[BagMessage(topic, msgtype, log_time_ns, message, error)]
+        bag.raw_messages(topics) -> Iterator[RawMessage(topic, msgtype, log_time_ns, data)]
 """
 
 from __future__ import annotations
@@ -71,6 +72,7 @@ __all__ = [
     "BagReader",
     "BagWriter",
     "INCOMPLETE_MARKER",
+    "RawMessage",
     "ZSTD_LEVEL",
     "check_overwritable",
     "TopicInfo",
@@ -354,6 +356,16 @@ class TopicInfo:
 
 
 @dataclass(frozen=True)
+class RawMessage:
+    """One message as stored: its serialized bytes (CDR with its encapsulation header)."""
+
+    topic: str
+    msgtype: str
+    log_time_ns: int
+    data: bytes
+
+
+@dataclass(frozen=True)
 class BagMessage:
     """One message read: ``message`` is the decoded object, or None when it would not decode
     (``error`` then says why)."""
@@ -398,11 +410,22 @@ class BagReader:
         (``metadata.yaml``'s message counts, or the MCAP summary's of a bare ``.mcap``): a
         corrupt chunk, a sqlite3 topics table at odds with the metadata, never a silent loss.
         """
+        deserialize = self._backend.deserialize
+        for m in self.raw_messages(topics):
+            try:
+                msg = deserialize(m.data, m.msgtype)
+            except Exception as e:  # a corrupt payload: that message only
+                yield BagMessage(m.topic, m.msgtype, m.log_time_ns, None, _one_line(e))
+                continue
+            yield BagMessage(m.topic, m.msgtype, m.log_time_ns, msg)
+
+    def raw_messages(self, topics: Iterable[str]) -> Iterator[RawMessage]:
+        """As :meth:`messages`, undecoded: each message's serialized bytes (CDR, as recorded,
+        what a ROS publisher sends), with the same checks of the storage."""
         wanted = set(topics)
         declared = sum(t.count for name, t in self._backend.topics.items() if name in wanted)
         start = self.read_count
         it = self._backend.raw_messages(wanted)
-        deserialize = self._backend.deserialize
         while True:
             try:
                 topic, msgtype, log_time, raw = next(it)
@@ -424,12 +447,7 @@ class BagReader:
                     f"{self.path} is truncated or corrupt after {self.read_count} messages: {why}"
                 ) from e
             self.read_count += 1
-            try:
-                msg = deserialize(raw, msgtype)
-            except Exception as e:  # a corrupt payload: that message only
-                yield BagMessage(topic, msgtype, log_time, None, _one_line(e))
-                continue
-            yield BagMessage(topic, msgtype, log_time, msg)
+            yield RawMessage(topic, msgtype, log_time, raw)
 
 
 def _os_line(e: OSError) -> str:
