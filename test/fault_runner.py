@@ -2,7 +2,8 @@
 
 ``python test/fault_runner.py JOBS.json RESULTS.json`` imports the command line once, then for
 each job (``{"argv": [...], "timeout": s}``) forks a child that runs
-``sss_canonical_ros.commands.main.main(argv)`` exactly as the console script does, with its
+``sss_canonical_ros.commands.main.main(argv)`` exactly as the console script does (with
+``"node": true``, the live node's ``sss_canonical_ros.ros.node.main``), with its
 stdin closed and its stdout and stderr in files; the parent waits up to ``timeout`` and kills a
 child that hangs. An exception escaping ``main`` is printed as Python prints it (a traceback)
 and exits 70, so the tests see it. Each result: ``exit``, ``hung``, ``stdout``, ``stderr``,
@@ -20,7 +21,7 @@ import time
 import traceback
 
 
-def _child(argv: list[str], out_path: str, err_path: str) -> None:
+def _child(argv: list[str], out_path: str, err_path: str, node: bool = False) -> None:
     code = 70
     try:
         fd_in = os.open(os.devnull, os.O_RDONLY)
@@ -31,7 +32,13 @@ def _child(argv: list[str], out_path: str, err_path: str) -> None:
         sys.stdout = open(1, "w", closefd=False)  # noqa: SIM115
         sys.stderr = open(2, "w", closefd=False)  # noqa: SIM115
         signal.signal(signal.SIGINT, signal.default_int_handler)
-        from sss_canonical_ros.commands.main import main
+        if node:  # the live node's own entry point, as the sss_canonical_node script runs it
+            from sss_canonical_ros.ros.node import main as node_main
+
+            def main(argv: list[str]) -> int:
+                return node_main(["sss_canonical_node", *argv])
+        else:
+            from sss_canonical_ros.commands.main import main
 
         try:
             code = int(main(argv))
@@ -56,7 +63,8 @@ def _warm_up() -> None:
                  "sss_canonical_ros.io.xtf", "sss_canonical_ros.render.waterfall",
                  "sss_canonical_ros.render.mono8", "rosbags.highlevel", "rosbags.rosbag2",
                  "rosbags.typesys", "mcap.reader", "mcap.stream_reader", "PIL.Image",
-                 "PIL.PngImagePlugin", "pyxtf", "concurrent.futures.process", "yaml"):
+                 "PIL.PngImagePlugin", "pyxtf", "concurrent.futures.process", "yaml",
+                 "rclpy", "sss_canonical_ros.ros.node"):  # imported, never initialised
         try:
             importlib.import_module(name)
         except ImportError:
@@ -77,7 +85,7 @@ def run(jobs: list[dict]) -> list[dict]:
             start = time.monotonic()
             pid = os.fork()
             if pid == 0:
-                _child(job["argv"], out_path, err_path)
+                _child(job["argv"], out_path, err_path, bool(job.get("node")))
             deadline = start + float(job.get("timeout", 30.0))
             hung, status = False, 0
             while True:

@@ -12,6 +12,7 @@ import hashlib
 import re
 import shutil
 import struct
+import time
 from pathlib import Path
 
 import numpy as np
@@ -184,3 +185,111 @@ def test_mutated_inputs_give_documented_exits_and_valid_outputs(tmp_path, xtf_pa
     assert not failures, "\n".join(failures)
     # The corpus exercises both outcomes: some mutants still replay, most are refused.
     assert codes.get(EXIT_OK, 0) > 0 and codes.get(EXIT_BAD_INPUT, 0) > 0, codes
+
+
+# -- the live node: every parameter it accepts is one it can apply -------------------------
+
+
+def _run_time_values(spec) -> list[object]:
+    """Values of one parameter a running node is asked to take: the ends of its range, every
+    choice, both booleans, and for a free string names rclpy takes and names it would not."""
+    if spec.choices:
+        return list(spec.choices)
+    if spec.type is bool:
+        return [not spec.default, spec.default]
+    if spec.low is not None and spec.high is not None:
+        return [spec.type(spec.low), spec.type(spec.high)]
+    if spec.name == "pose_topic":
+        return ["odom", "/nav/odom", "~/odom", "~odom", "/" + "p" * 299, "odom pose", ""]
+    if spec.name == "world_frame":
+        return ["utm", "auv/odom", "EPSG:32619", "/map", ""]
+    raise AssertionError(f"no fault values for {spec.name}: add them here")
+
+
+@pytest.mark.ros
+def test_every_parameter_value_a_running_node_accepts_it_can_apply() -> None:
+    """Each value of every parameter set while 2 x 1024-sample pings stream (2 x 1024 bins: a
+    grid the waterfall's memory budget shrinks at 20000 rows): accepted or refused with a
+    reason, never a crash; the node publishes after each. As found: waterfall_height 20000 and
+    a 300-character pose_topic were accepted and killed the node at the next ping."""
+    from node_harness import ping_image, reliable_inputs, running
+    from rclpy.parameter import Parameter
+
+    from sss_canonical_ros.core.parameters import PARAMETERS
+
+    ns = "/faults"
+    params = {"altitude_type": "range", "altitude_source": "topic", "slant_resolution": 0.05,
+              **reliable_inputs(f"{ns}/sss/raw", f"{ns}/altitude")}
+    rng = np.random.default_rng(SEED)
+    refused: dict[str, str] = {}
+    stamp = [1000.0]
+
+    def ping(node, probe, executor) -> None:
+        stamp[0] += 0.1
+        probe.send_range(stamp[0], 6.0)
+        executor.spin_once(timeout_sec=0.01)
+        probe.ping_pub.publish(ping_image(rng.uniform(1, 99, 2 * 1024).astype(np.float32),
+                                          stamp[0]))
+
+    with running(ns, params) as (node, probe, executor):
+        for spec in PARAMETERS:
+            original = node.get_parameter(spec.name).value
+            for value in _run_time_values(spec):
+                result = node.set_parameters([Parameter(spec.name, value=value)])[0]
+                if not result.successful:
+                    assert result.reason, (spec.name, value)
+                    refused[f"{spec.name}={str(value)[:12]}"] = result.reason
+                ping(node, probe, executor)  # the change is applied with this ping
+                executor.spin_once(timeout_sec=0.05)  # a crash in the ping raises here
+                if result.successful and spec.name == "sonar_calibration":
+                    # As found: accepted and never applied (the pipeline kept its own copy).
+                    assert node._pipeline.calibrate is value
+                # Back to the original: pings must come out again. (After a new altitude
+                # subscription the node may hold a ping's altitude from the sample before:
+                # several tries.)
+                assert node.set_parameters([Parameter(spec.name, value=original)])[0].successful
+                before = len(probe.canonical)
+                deadline = time.monotonic() + 10.0
+                while len(probe.canonical) == before:
+                    assert time.monotonic() < deadline, f"no ping out after {spec.name}={value}"
+                    ping(node, probe, executor)
+                    for _ in range(5):
+                        executor.spin_once(timeout_sec=0.01)
+    # What was refused, and only that: names rclpy or tf2 would not take.
+    assert set(refused) == {"pose_topic=~odom", "pose_topic=/ppppppppppp",
+                            "pose_topic=odom pose", "world_frame=EPSG:32619", "world_frame=/map",
+                            "world_frame="}, refused
+
+
+def _refused_start_values(spec) -> list[str]:
+    """``-p`` values (as typed) a node must refuse at start, one line, never a traceback."""
+    if spec.choices:
+        return ["bogus"]
+    if spec.type is bool:
+        return ["maybe"]
+    if spec.type is int:
+        return [str(int(spec.high) + 1), "2.5"]
+    if spec.low is not None and spec.high is not None:
+        return [repr(float(spec.high) * 2 + 1.0)]
+    return {"pose_topic": ["/" + "p" * 299, "~odom"], "world_frame": ["EPSG:32619"]}[spec.name]
+
+
+def test_every_parameter_value_a_node_cannot_apply_is_refused_at_start(tmp_path) -> None:
+    """The node's own entry point with each refused start value: exit 1 and "refusing to
+    start: <the reason>" (as found: a 300-character pose_topic gave a traceback)."""
+    from sss_canonical_ros.core.parameters import PARAMETERS
+
+    cases = [(spec.name, value) for spec in PARAMETERS for value in _refused_start_values(spec)]
+    jobs = [{"node": True, "argv": ["--ros-args", "-r", f"__ns:=/start{i}", "-p",
+                                    f"{name}:={value}"], "timeout": 30.0}
+            for i, (name, value) in enumerate(cases)]
+    results = run_in_subprocess(jobs, str(tmp_path), timeout=300.0)
+    failures = []
+    for (name, value), r in zip(cases, results, strict=True):
+        log = r["stdout"] + r["stderr"]
+        said = [line for line in log.splitlines() if "refusing to start:" in line]
+        if r["hung"] or r["exit"] != 1 or "Traceback" in log or len(said) != 1 or \
+                name not in said[0]:
+            failures.append(f"{name}={value[:20]}: exit {r['exit']}, hung {r['hung']}, "
+                            f"{log.strip().splitlines()[-3:]}")
+    assert not failures, "\n".join(failures)

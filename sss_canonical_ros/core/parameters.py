@@ -88,8 +88,9 @@ class ParameterSpec:
 ParameterValue = float | int | str | bool
 
 
-#: A ROS 2 topic name (relative, absolute or private), or empty.
-_TOPIC_NAME = r"(|[~/]?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*|~)"
+#: A ROS 2 topic name (relative, absolute or private: ``~/odom``), or empty; the node also
+#: checks it by rclpy's own rules (ros/checks.py).
+_TOPIC_NAME = r"(|(~/|/)?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*|~)"
 #: A TF frame name (tf2 refuses a leading slash): ``map``, ``utm``, ``auv/odom``.
 TF_FRAME_NAME = r"[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*"
 

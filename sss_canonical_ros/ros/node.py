@@ -503,23 +503,45 @@ class SssCanonicalNode(Node):
         if new.max_altitude_age != old.max_altitude_age:
             self._altitudes.max_age = new.max_altitude_age
         self._pipeline.use_attitude = new.use_attitude
+        self._pipeline.calibrate = new.sonar_calibration  # read by each decision (core.pipeline)
         self._poses.max_age = new.max_pose_age
         if (new.pose_topic, new.pose_type) != (old.pose_topic, old.pose_type):
             if self._pose_sub is not None:
                 self.destroy_subscription(self._pose_sub)
             self._poses.clear()  # poses of the old source must not mix with the new
             self._pose_frame = ""
-            self._pose_sub = self._subscribe_pose()
+            self._pose_sub = self._resubscribe(old, ("pose_topic", "pose_type"),
+                                               self._subscribe_pose)
         if new.altitude_type != old.altitude_type:
             self.destroy_subscription(self._altitude_sub)
             self._altitudes.clear()  # samples of the old source must not mix with the new
-            self._altitude_sub = self._subscribe_altitude()
+            self._altitude_sub = self._resubscribe(old, ("altitude_type",),
+                                                   self._subscribe_altitude)
         if new.waterfall_height != old.waterfall_height and self._waterfall is not None:
             self._waterfall = self._waterfall.resized(new.waterfall_height)
         if new.waterfall_rate != old.waterfall_rate:
             self._waterfall_timer.timer_period_ns = int(1e9 / new.waterfall_rate)
+        after = self._params.as_dict()  # _resubscribe may have kept old values
         changed = ", ".join(f"{k}={after[k]!r}" for k in after if after[k] != before[k])
-        self.get_logger().info(f"parameters applied: {changed}")
+        if changed:
+            self.get_logger().info(f"parameters applied: {changed}")
+
+    def _resubscribe(self, old: Parameters, names: tuple[str, ...], subscribe: Any) -> Any:
+        """``subscribe()`` for the new values of ``names``. When the middleware refuses it
+        (what no check can foresee: another type on that topic in this process, say), the old
+        values' subscription again, the parameters set back to them, and an error logged: a
+        change the node accepted never kills it (docs/spec.md section 3)."""
+        try:
+            return subscribe()
+        except Exception as e:  # rclpy's RCLError, a QoS override of the new topic, ...
+            was = {n: old.as_dict()[n] for n in names}
+            tried = ", ".join(f"{n}={self._params.as_dict()[n]!r}" for n in names)
+            self._params = self._params.replace(**was)
+            self.get_logger().error(
+                f"{tried} could not be applied ({str(e).splitlines()[0]}): kept "
+                + ", ".join(f"{n}={v!r}" for n, v in was.items()))
+            self.set_parameters([Parameter(n, value=v) for n, v in was.items()])
+            return subscribe()
 
 
 #: rclpy's with_default_policies() declares history, depth and reliability only: a durability
