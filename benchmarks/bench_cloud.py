@@ -29,6 +29,52 @@ from harness import keep_dds_on_loopback, median_time
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 
+def _row(n: int, repeats: int, rng: np.random.Generator, image_pub, cloud_pub,
+         header) -> str:
+    """One line of the table: 2 x ``n`` samples per ping."""
+    from sensor_msgs.msg import Image, PointCloud2, PointField
+
+    from sss_canonical_ros.core.altitude import OK, AltitudeLookup
+    from sss_canonical_ros.core.pipeline import PingPipeline
+    from sss_canonical_ros.io.cloud import cloud_fields, port_positive_offsets
+    from sss_canonical_ros.io.pings import canonical_image_fields
+
+    lookup = AltitudeLookup(8.0, OK, 0.0)
+    grid_params = {"slant_resolution": 0.03, "ground_resolution": 0.05}
+    default = PingPipeline(grid_params, fixed_slant_resolution=True)
+    cos2 = PingPipeline({**grid_params, "lambertian_law": "cos2", "altitude_source": "topic"},
+                        fixed_slant_resolution=True)
+    raw = rng.uniform(100, 4000, (1, 2 * n)).astype(np.float32)
+    row = cos2.canonicalize(raw, np.array([8.0]), 0.03)[0]
+    assert cos2.grid is not None
+    offsets = port_positive_offsets(cos2.grid)
+
+    def through(pipeline: PingPipeline):
+        def ping() -> None:
+            decision = pipeline.decide(raw[0], lookup)
+            out = pipeline.canonicalize(raw, np.array([decision.altitude]),
+                                        decision.slant_resolution)[0]
+            image_pub.publish(Image(header=header, **canonical_image_fields(out)))
+        return ping
+
+    def cloud() -> None:
+        fields = cloud_fields(row, offsets, 8.0)
+        points = [PointField(name=a, offset=o, datatype=t, count=c)
+                  for a, o, t, c in fields.pop("fields")]  # type: ignore[attr-defined]
+        cloud_pub.publish(PointCloud2(header=header, fields=points, **fields))
+
+    ping, ping_cos2 = through(default), through(cos2)
+    for fn in (ping, ping_cos2, cloud):  # warm-up (the adaptive law's window fills)
+        for _ in range(60):
+            fn()
+    t_ping = median_time(ping, repeats)
+    t_cos2 = median_time(ping_cos2, repeats)
+    t_cloud = median_time(cloud, repeats)
+    finite = int(np.isfinite(row).sum())
+    return (f"| {n} | {row.size} ({finite}) | {1e3 * t_ping:.3f} | {1e3 * t_cos2:.3f} | "
+            f"{1e3 * t_cloud:.3f} | {t_cloud / t_ping:.2f} | {t_cloud / t_cos2:.2f} |")
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=200)
@@ -38,13 +84,9 @@ def main() -> int:
 
     import rclpy
     from rclpy.node import Node
-    from sensor_msgs.msg import Image, PointCloud2, PointField
+    from sensor_msgs.msg import Image, PointCloud2
     from std_msgs.msg import Header
 
-    from sss_canonical_ros.core.altitude import OK, AltitudeLookup
-    from sss_canonical_ros.core.pipeline import PingPipeline
-    from sss_canonical_ros.io.cloud import cloud_fields, port_positive_offsets
-    from sss_canonical_ros.io.pings import canonical_image_fields
     from sss_canonical_ros.ros.node import OUTPUT_QOS
 
     ours, theirs = rclpy.Context(), rclpy.Context()
@@ -63,42 +105,8 @@ def main() -> int:
     print("| samples/side | bins (finite) | ping ms | cos2 ping ms | cloud ms | cloud / ping "
           "| cloud / cos2 ping |")
     print("|---:|---:|---:|---:|---:|---:|---:|")
-    lookup = AltitudeLookup(8.0, OK, 0.0)
     for n in args.sizes:
-        grid_params = {"slant_resolution": 0.03, "ground_resolution": 0.05}
-        default = PingPipeline(grid_params, fixed_slant_resolution=True)
-        cos2 = PingPipeline({**grid_params, "lambertian_law": "cos2", "altitude_source": "topic"},
-                            fixed_slant_resolution=True)
-        raw = rng.uniform(100, 4000, (1, 2 * n)).astype(np.float32)
-        row = cos2.canonicalize(raw, np.array([8.0]), 0.03)[0]
-        grid = cos2.grid
-        assert grid is not None
-        offsets = port_positive_offsets(grid)
-
-        def through(pipeline: PingPipeline):
-            def ping() -> None:
-                decision = pipeline.decide(raw[0], lookup)
-                out = pipeline.canonicalize(raw, np.array([decision.altitude]),
-                                            decision.slant_resolution)[0]
-                image_pub.publish(Image(header=header, **canonical_image_fields(out)))
-            return ping
-
-        def cloud() -> None:
-            fields = cloud_fields(row, offsets, 8.0)
-            points = [PointField(name=a, offset=o, datatype=t, count=c)
-                      for a, o, t, c in fields.pop("fields")]  # type: ignore[attr-defined]
-            cloud_pub.publish(PointCloud2(header=header, fields=points, **fields))
-
-        ping, ping_cos2 = through(default), through(cos2)
-        for fn in (ping, ping_cos2, cloud):  # warm-up (the adaptive law's window fills)
-            for _ in range(60):
-                fn()
-        t_ping = median_time(ping, args.repeats)
-        t_cos2 = median_time(ping_cos2, args.repeats)
-        t_cloud = median_time(cloud, args.repeats)
-        finite = int(np.isfinite(row).sum())
-        print(f"| {n} | {row.size} ({finite}) | {1e3 * t_ping:.3f} | {1e3 * t_cos2:.3f} | "
-              f"{1e3 * t_cloud:.3f} | {t_cloud / t_ping:.2f} | {t_cloud / t_cos2:.2f} |")
+        print(_row(n, args.repeats, rng, image_pub, cloud_pub, header))
     print(f"load after {os.getloadavg()[0]:.2f}")
     node.destroy_node()
     listener.destroy_node()
