@@ -14,6 +14,7 @@ import subprocess
 import sys
 import threading
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -64,6 +65,30 @@ def test_the_pace_maps_bag_time_to_wall_time_at_rate(start, rate, wall, later) -
     w = wall + later
     assert pace.bag_time_ns(w) == pytest.approx(start + later * rate * 1e9, rel=1e-9, abs=2e3)
     assert pace.bag_time_ns(pace.due(t)) == pytest.approx(t, rel=1e-12, abs=5e3)
+
+
+@contextmanager
+def _listening(topics: dict[str, tuple[type, object]]):
+    """A listener node in an rclpy context of its own, recording each topic (``{topic:
+    (message type, QoS)}``): yields its executor and ``{topic: [messages]}``."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    executor = SingleThreadedExecutor(context=context)
+    listener = Node("listener", context=context)
+    got: dict[str, list] = {t: [] for t in topics}
+    for topic, (msg_type, qos) in topics.items():
+        listener.create_subscription(msg_type, topic, got[topic].append, qos)
+    executor.add_node(listener)
+    try:
+        yield executor, got
+    finally:
+        executor.shutdown()
+        listener.destroy_node()
+        rclpy.try_shutdown(context=context)
 
 
 def _play_in_thread(*args, **kwargs):
@@ -130,78 +155,51 @@ def test_a_bag_played_into_the_node_with_and_without_its_clock(tmp_path, clock) 
 
 @pytest.mark.ros
 def test_topics_start_offset_and_remap(tmp_path) -> None:
-    import rclpy
     from node_harness import RELIABLE, stamp_of
     from node_harness import wait_for as wait
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.node import Node
     from sensor_msgs.msg import Image
     from std_msgs.msg import Float32
 
     from sss_canonical_ros.ros.player import PlayOptions
 
     _, stamps = _bag(tmp_path / "bag")
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    executor = SingleThreadedExecutor(context=context)
-    probe = Node("listener", context=context)
-    pings: list[Image] = []
-    altitudes: list[Float32] = []
-    probe.create_subscription(Image, "/sonar/raw", pings.append, RELIABLE)
-    probe.create_subscription(Float32, "/altitude", altitudes.append, RELIABLE)
-    executor.add_node(probe)
-    try:
+    with _listening({"/sonar/raw": (Image, RELIABLE), "/altitude": (Float32, RELIABLE)}) as (
+            executor, got):
         options = PlayOptions(rate=10.0, topics=("/sss/raw",), start_offset=1.5,
                               remap={"/sss/raw": "/sonar/raw"}, wait_for_subscribers=10.0)
         thread, out = _play_in_thread(tmp_path / "bag", options)
         wait(executor, lambda: not thread.is_alive(), 30.0, "the play to end")
         executor.spin_once(timeout_sec=0.2)
-        wait(executor, lambda: len(pings) == 20, 5.0, "20 pings")
-    finally:
-        executor.shutdown()
-        probe.destroy_node()
-        rclpy.try_shutdown(context=context)
+        wait(executor, lambda: len(got["/sonar/raw"]) == 20, 5.0, "20 pings")
     assert "error" not in out, out
     # The bag starts with the first altitude, 0.5 s before the first ping: 1.5 s in, ping 10.
-    assert [round(stamp_of(m) * 1e9) for m in pings] == [int(t) for t in stamps[10:]]
-    assert not altitudes and out["summary"].published == {"/sonar/raw": 20}
+    assert [round(stamp_of(m) * 1e9) for m in got["/sonar/raw"]] == [int(t) for t in stamps[10:]]
+    assert not got["/altitude"] and out["summary"].published == {"/sonar/raw": 20}
 
 
 @pytest.mark.ros
 def test_an_xtf_plays_through_the_importers_conversion(xtf_path, capsys) -> None:
-    import rclpy
     from node_harness import RELIABLE
     from node_harness import wait_for as wait
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.node import Node
     from sensor_msgs.msg import Image, Range
 
     from sss_canonical_ros.commands.main import main
 
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    executor = SingleThreadedExecutor(context=context)
-    probe = Node("listener", context=context)
-    pings: list[Image] = []
-    ranges: list[Range] = []
-    probe.create_subscription(Image, "/sss/raw", pings.append, RELIABLE)
-    probe.create_subscription(Range, "/altitude", ranges.append, RELIABLE)
-    executor.add_node(probe)
     result: dict = {}
     argv = ["play", str(xtf_path), "--rate", "100", "--topics", "/sss/raw", "/altitude",
             "--wait-for-subscribers", "10"]
-    thread = threading.Thread(target=lambda: result.update(code=main(argv)), daemon=True)
-    try:
+    with _listening({"/sss/raw": (Image, RELIABLE), "/altitude": (Range, RELIABLE)}) as (
+            executor, got):
+        thread = threading.Thread(target=lambda: result.update(code=main(argv)), daemon=True)
         thread.start()
         wait(executor, lambda: not thread.is_alive(), 60.0, "the play to end")
-        wait(executor, lambda: len(pings) == 461, 5.0, "461 pings")
-    finally:
-        executor.shutdown()
-        probe.destroy_node()
-        rclpy.try_shutdown(context=context)
+        # Every ping, and the altitude of each but the one without a recorded altitude.
+        wait(executor, lambda: len(got["/sss/raw"]) == 461 and len(got["/altitude"]) == 460,
+             5.0, "461 pings and 460 altitudes")
+    pings = got["/sss/raw"]
+    assert all(r.range > 0 for r in got["/altitude"])  # SensorPrimaryAltitude, as imported
     out = capsys.readouterr().out
     assert result["code"] == 0
-    assert len(ranges) == 460  # one ping has no recorded altitude
     assert pings[0].encoding == "mono16" and pings[0].header.frame_id
     assert "the node needs: --ros-args -p slant_resolution:=" in out
     assert "-p altitude_type:=range" in out
@@ -212,11 +210,8 @@ def test_an_xtf_plays_through_the_importers_conversion(xtf_path, capsys) -> None
 @pytest.mark.slow
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
 def test_a_looping_play_ends_cleanly_on_a_stop_signal(tmp_path, signum) -> None:
-    import rclpy
     from node_harness import RELIABLE
     from node_harness import wait_for as wait
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.node import Node
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import Image
@@ -225,33 +220,25 @@ def test_a_looping_play_ends_cleanly_on_a_stop_signal(tmp_path, signum) -> None:
     exe = Path(sys.executable).parent / "sss-canonical"
     if not exe.exists():
         pytest.skip(f"{exe} is not installed (pip install -e .)")
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    executor = SingleThreadedExecutor(context=context)
-    probe = Node("listener", context=context)
-    pings: list[Image] = []
-    clocks: list[Clock] = []
-    probe.create_subscription(Image, "/sss/raw", pings.append, RELIABLE)
-    probe.create_subscription(Clock, "/clock", clocks.append,
-                              QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
-    executor.add_node(probe)
-    proc = subprocess.Popen([str(exe), "play", str(tmp_path / "bag"), "--loop", "--clock",
-                             "--rate", "4", "--topics", "/sss/raw", "--wait-for-subscribers", "10"],
-                            env=os.environ.copy(), stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
-    try:
-        wait(executor, lambda: len(pings) > 25, 30.0, "a third pass")
-        proc.send_signal(signum)
-        out, err = proc.communicate(timeout=15)
-        time.sleep(0.2)
-        executor.spin_once(timeout_sec=0.1)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.communicate()
-        executor.shutdown()
-        probe.destroy_node()
-        rclpy.try_shutdown(context=context)
+    clock_qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+    with _listening({"/sss/raw": (Image, RELIABLE), "/clock": (Clock, clock_qos)}) as (
+            executor, got):
+        proc = subprocess.Popen([str(exe), "play", str(tmp_path / "bag"), "--loop", "--clock",
+                                 "--rate", "4", "--topics", "/sss/raw",
+                                 "--wait-for-subscribers", "10"],
+                                env=os.environ.copy(), stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True)
+        try:
+            wait(executor, lambda: len(got["/sss/raw"]) > 25, 30.0, "a third pass")
+            proc.send_signal(signum)
+            out, err = proc.communicate(timeout=15)
+            time.sleep(0.2)
+            executor.spin_once(timeout_sec=0.1)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.communicate()
+    clocks = got["/clock"]
     assert proc.returncode == 128 + signum, err
     assert err.strip().splitlines()[-1] == (
         f"sss-canonical play: interrupted by {signal.Signals(signum).name}")
