@@ -36,10 +36,12 @@ def _row(n: int, repeats: int, rng: np.random.Generator, image_pub, cloud_pub,
 
     from sss_canonical_ros.core.altitude import OK, AltitudeLookup
     from sss_canonical_ros.core.pipeline import PingPipeline
-    from sss_canonical_ros.io.cloud import cloud_fields, port_positive_offsets
+    from sss_canonical_ros.io.cloud import POINT_FIELDS, cloud_fields, port_positive_offsets
     from sss_canonical_ros.io.pings import canonical_image_fields
 
     lookup = AltitudeLookup(8.0, OK, 0.0)
+    point_fields = [PointField(name=a, offset=o, datatype=t, count=c)
+                    for a, o, t, c in POINT_FIELDS]
     grid_params = {"slant_resolution": 0.03, "ground_resolution": 0.05}
     default = PingPipeline(grid_params, fixed_slant_resolution=True)
     cos2 = PingPipeline({**grid_params, "lambertian_law": "cos2", "altitude_source": "topic"},
@@ -58,10 +60,8 @@ def _row(n: int, repeats: int, rng: np.random.Generator, image_pub, cloud_pub,
         return ping
 
     def cloud() -> None:
-        fields = cloud_fields(row, offsets, 8.0)
-        points = [PointField(name=a, offset=o, datatype=t, count=c)
-                  for a, o, t, c in fields.pop("fields")]  # type: ignore[attr-defined]
-        cloud_pub.publish(PointCloud2(header=header, fields=points, **fields))
+        cloud_pub.publish(PointCloud2(header=header, fields=point_fields,
+                                      **cloud_fields(row, offsets, 8.0)))
 
     ping, ping_cos2 = through(default), through(cos2)
     for fn in (ping, ping_cos2, cloud):  # warm-up (the adaptive law's window fills)

@@ -14,7 +14,7 @@ are left out, so the cloud is dense and its width varies from ping to ping.
 >>> grid = GroundGrid(n_bins=2, resolution=1.0)          # port 1.5, 0.5 m; starboard 0.5, 1.5 m
 >>> row = np.array([0.25, np.nan, 2.0, 4.0], np.float32)
 >>> f = cloud_fields(row, port_positive_offsets(grid), altitude=10.0)
->>> f["width"], f["point_step"], [name for name, *_ in f["fields"]]
+>>> f["width"], f["point_step"], [name for name, *_ in POINT_FIELDS]
 (3, 16, ['x', 'y', 'z', 'intensity'])
 >>> np.frombuffer(f["data"], "<f4").reshape(-1, 4).tolist()
 [[0.0, 1.5, -10.0, 0.25], [0.0, -0.5, -10.0, 2.0], [0.0, -1.5, -10.0, 4.0]]
@@ -46,11 +46,10 @@ def port_positive_offsets(grid: GroundGrid) -> np.ndarray:
 
 
 def cloud_fields(row: np.ndarray, offsets: np.ndarray, altitude: float) -> dict[str, object]:
-    """The PointCloud2 fields (less the header) of a canonical row ``(2m,)``.
+    """The PointCloud2 fields (less the header and the point layout, :data:`POINT_FIELDS`,
+    which the caller turns into its PointField messages once) of a canonical row ``(2m,)``.
 
-    ``offsets`` is :func:`port_positive_offsets` of the row's grid, ``altitude`` the ping's
-    (m). ``fields`` holds ``(name, offset, datatype, count)`` tuples for the caller to turn
-    into its PointField messages.
+    ``offsets`` is :func:`port_positive_offsets` of the row's grid, ``altitude`` the ping's (m).
     """
     row = np.asarray(row, dtype=np.float32).reshape(-1)
     if row.shape != offsets.shape:
@@ -65,7 +64,6 @@ def cloud_fields(row: np.ndarray, offsets: np.ndarray, altitude: float) -> dict[
     return {
         "height": 1,
         "width": points.shape[0],
-        "fields": POINT_FIELDS,
         "is_bigendian": False,
         "point_step": POINT_STEP,
         "row_step": POINT_STEP * points.shape[0],

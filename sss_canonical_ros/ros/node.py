@@ -87,7 +87,7 @@ from sss_canonical_ros.core.stats import PingStats
 from sss_canonical_ros.core.transform import ground_grid_for
 from sss_canonical_ros.errors import ConfigError, GridError, PingFormatError
 from sss_canonical_ros.io.altitude_msgs import altitude_sample, stamp_seconds
-from sss_canonical_ros.io.cloud import cloud_fields, port_positive_offsets
+from sss_canonical_ros.io.cloud import POINT_FIELDS, cloud_fields, port_positive_offsets
 from sss_canonical_ros.io.navigation import POSE_TYPES, decode_pose
 from sss_canonical_ros.io.pings import canonical_image_fields, image_to_ping, mono8_image_fields
 from sss_canonical_ros.render.waterfall import Waterfall
@@ -137,6 +137,8 @@ _LEVELS = {
 _TRANSFORM_FIELDS = tuple(p.name for p in PARAMETERS if p.transform)
 _NAMES = frozenset(p.name for p in PARAMETERS)
 DIAGNOSTICS_PERIOD = 1.0  # s
+#: The point layout of sss/canonical/cloud (io/cloud.py), as PointField messages.
+_POINT_FIELDS = [PointField(name=n, offset=o, datatype=t, count=c) for n, o, t, c in POINT_FIELDS]
 
 
 def parameter_descriptor(spec: ParameterSpec) -> ParameterDescriptor:
@@ -310,10 +312,8 @@ class SssCanonicalNode(Node):
             assert grid is not None  # a canonical row has fixed it
             offsets = port_positive_offsets(grid)
             self._cloud_offsets = (grid, offsets)
-        fields = cloud_fields(canonical, offsets, altitude)
-        points = [PointField(name=n, offset=o, datatype=t, count=c)
-                  for n, o, t, c in fields.pop("fields")]  # type: ignore[attr-defined]
-        self._cloud_pub.publish(PointCloud2(header=header, fields=points, **fields))
+        self._cloud_pub.publish(PointCloud2(header=header, fields=_POINT_FIELDS,
+                                            **cloud_fields(canonical, offsets, altitude)))
 
     def _publish_pose(self, header: Header, decision: PingDecision) -> None:
         """The ping's pose on ``sss/canonical_pose`` at the ping's stamp, or count its lack."""
