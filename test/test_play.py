@@ -248,3 +248,30 @@ def test_a_looping_play_ends_cleanly_on_a_stop_signal(tmp_path, signum) -> None:
     seconds = [c.clock.sec + 1e-9 * c.clock.nanosec for c in clocks]
     starts = [s for s in seconds if abs(s - BAG_START_NS * 1e-9) < 1e-6]
     assert len(starts) >= 2 and min(seconds) == pytest.approx(BAG_START_NS * 1e-9)
+
+
+@pytest.mark.ros
+def test_a_bag_holding_less_than_it_declares_plays_what_it_holds_then_one_line_and_exit_1(
+        tmp_path, capsys) -> None:
+    import re
+
+    from sss_canonical_ros.commands.main import main
+
+    _bag(tmp_path / "bag")
+    meta = tmp_path / "bag" / "metadata.yaml"
+    meta.write_text(re.sub(r"message_count: 30\b", "message_count: 40", meta.read_text()))
+    assert main(["play", str(tmp_path / "bag"), "--rate", "1000"]) == 1
+    out, err = capsys.readouterr()
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "is incomplete" in lines[0] and "(10 lost)" in lines[0], lines
+    assert "played  62 messages" in out  # every message it holds, then the one line
+    # A copy cut short, one chunk torn: nothing can be read, one line too.
+    mcap = next((tmp_path / "bag").glob("*.mcap"))
+    mcap.write_bytes(mcap.read_bytes()[: mcap.stat().st_size * 2 // 3])
+    assert main(["play", str(tmp_path / "bag"), "--rate", "1000"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "truncated or corrupt" in err[0], err
+    assert main(["play", str(tmp_path / "nothing"), "--rate", "1000"]) == 1
+    assert "does not exist" in capsys.readouterr().err
+    assert main(["play", str(tmp_path / "bag"), "--rate", "0"]) == 1
+    assert "--rate must be a positive number, got 0" in capsys.readouterr().err

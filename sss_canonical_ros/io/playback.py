@@ -63,10 +63,13 @@ class Recording:
     def __enter__(self) -> Recording:
         self._cm = open_bag(self.path)
         self._bag = self._cm.__enter__()
-        first = next(iter(self._bag.raw_messages(self._bag.topics)), None)
-        if first is None:
+        try:
+            first = next(iter(self._bag.raw_messages(self._bag.topics)), None)
+            if first is None:
+                raise BagError(f"{self.path} holds no messages")
+        except BaseException:
             self.__exit__(None, None, None)
-            raise BagError(f"{self.path} holds no messages")
+            raise
         self.start_ns = first.log_time_ns
         return self
 
