@@ -88,13 +88,19 @@ def test_correct_overrides_give_no_warning() -> None:
     assert "configuration: law cos, beam pattern" in log
 
 
-@pytest.mark.parametrize(("value", "why"), [
-    ("/" + "a" * 300, "topic length should not exceed '255U - 8U'"),
-    ("~odom", "must not have a tilde '~' that is not followed by a forward slash"),
-    ("odom pose", "pose_topic must be empty or a ROS topic name"),
+NS200 = "/" + "n" * 199
+
+
+@pytest.mark.parametrize(("namespace", "value", "why"), [
+    ("/badpose", "/" + "a" * 300, "topic length should not exceed '255U - 8U'"),
+    # 60 characters are a name, but not in a namespace of 200: it is checked expanded.
+    (NS200, "o" * 60, "topic length should not exceed '255U - 8U'"),
+    ("/badpose", "~odom", "pose_topic must be empty or a ROS topic name"),
+    ("/badpose", "odom pose", "pose_topic must be empty or a ROS topic name"),
 ])
-def test_a_pose_topic_rclpy_would_refuse_is_refused_at_start(value: str, why: str) -> None:
-    proc = subprocess.run(_node("-r", "__ns:=/badpose", "-p", f"pose_topic:={value}"),
+def test_a_pose_topic_rclpy_would_refuse_is_refused_at_start(namespace: str, value: str,
+                                                             why: str) -> None:
+    proc = subprocess.run(_node("-r", f"__ns:={namespace}", "-p", f"pose_topic:={value}"),
                           env=os.environ.copy(), capture_output=True, text=True, timeout=30)
     log = proc.stdout + proc.stderr
     assert proc.returncode == 1, log
