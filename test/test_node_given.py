@@ -95,7 +95,7 @@ NS200 = "/" + "n" * 199
     ("/badpose", "/" + "a" * 300, "topic length should not exceed '255U - 8U'"),
     # 60 characters are a name, but not in a namespace of 200: it is checked expanded.
     (NS200, "o" * 60, "topic length should not exceed '255U - 8U'"),
-])  # the others names a node refuses at start: test_fault_injection.py
+])  # every other refused start value: test_fault_injection.py (the node's entry point)
 def test_a_pose_topic_rclpy_would_refuse_is_refused_at_start(namespace: str, value: str,
                                                              why: str) -> None:
     proc = subprocess.run(_node("-r", f"__ns:={namespace}", "-p", f"pose_topic:={value}"),
