@@ -179,8 +179,8 @@ def test_topics_start_offset_and_remap(tmp_path) -> None:
 
 @pytest.mark.ros
 def test_an_xtf_plays_through_the_importers_conversion(xtf_path, capsys) -> None:
-    from node_harness import RELIABLE
     from node_harness import wait_for as wait
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import Image, Range
 
     from sss_canonical_ros.commands.main import main
@@ -188,14 +188,17 @@ def test_an_xtf_plays_through_the_importers_conversion(xtf_path, capsys) -> None
     result: dict = {}
     argv = ["play", str(xtf_path), "--rate", "100", "--topics", "/sss/raw", "/altitude",
             "--wait-for-subscribers", "10"]
-    with _listening({"/sss/raw": (Image, RELIABLE), "/altitude": (Range, RELIABLE)}) as (
+    # 52 s of survey in 0.5 s: the listener's history holds every message until it is spun
+    # (DDS acknowledges on receipt; a loaded test thread takes them later).
+    deep = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    with _listening({"/sss/raw": (Image, deep), "/altitude": (Range, deep)}) as (
             executor, got):
         thread = threading.Thread(target=lambda: result.update(code=main(argv)), daemon=True)
         thread.start()
         wait(executor, lambda: not thread.is_alive(), 60.0, "the play to end")
         # Every ping, and the altitude of each but the one without a recorded altitude.
         wait(executor, lambda: len(got["/sss/raw"]) == 461 and len(got["/altitude"]) == 460,
-             5.0, "461 pings and 460 altitudes")
+             20.0, "461 pings and 460 altitudes")
     pings = got["/sss/raw"]
     assert all(r.range > 0 for r in got["/altitude"])  # SensorPrimaryAltitude, as imported
     out = capsys.readouterr().out
