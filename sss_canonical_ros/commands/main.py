@@ -46,6 +46,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "batch": (_P + "batch", "many surveys on Dask -> canonical bags, NPZ, manifest"),
     "mosaic": (_P + "mosaic", "surveys with poses -> georeferenced GeoTIFF mosaic"),
     "pairs": (_P + "pairs", "overlapping lines -> co-registered patch pairs"),
+    "play": (_P + "play", "bag or XTF onto ROS 2 topics at its pace (rehearse live)"),
 }
 
 
@@ -77,7 +78,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_USAGE
     name, rest = argv[0], argv[1:]
     module_name, help_ = COMMANDS[name]
-    module = importlib.import_module(module_name)
+    try:
+        module = importlib.import_module(module_name)
+    except ModuleNotFoundError as e:  # a dependency of this command only (rclpy for play)
+        print(f"sss-canonical {name}: error: this command needs the Python module {e.name!r}, "
+              "which is not installed (ROS 2 modules come with a ROS 2 install)", file=sys.stderr)
+        return EXIT_BAD_INPUT
     parser = argparse.ArgumentParser(prog=f"sss-canonical {name}", description=help_,
                                      epilog=EXIT_CODES_HELP)
     module.add_arguments(parser)

@@ -18,12 +18,14 @@ from typing import Any
 
 from sss_canonical_ros.core.config import CanonicalConfig
 from sss_canonical_ros.core.enums import AltitudeSource, AltitudeType, InputLayout, Law, PoseType
+from sss_canonical_ros.core.spelling import did_you_mean
 from sss_canonical_ros.errors import ConfigError
 
 __all__ = [
     "DEFAULTS",
     "NODE_NAME",
     "PARAMETERS",
+    "TF_FRAME_NAME",
     "ParameterSpec",
     "ParameterValue",
     "Parameters",
@@ -86,8 +88,11 @@ class ParameterSpec:
 ParameterValue = float | int | str | bool
 
 
-#: A ROS 2 topic name (relative, absolute or private), or empty.
-_TOPIC_NAME = r"(|[~/]?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*|~)"
+#: A ROS 2 topic name (relative, absolute or private: ``~/odom``), or empty; the node also
+#: checks it by rclpy's own rules (ros/checks.py).
+_TOPIC_NAME = r"(|(~/|/)?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*|~)"
+#: A TF frame name (tf2 refuses a leading slash): ``map``, ``utm``, ``auv/odom``.
+TF_FRAME_NAME = r"[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*"
 
 
 def _declare(default: ParameterValue, description: str, low: float | None = None,
@@ -169,6 +174,11 @@ class Parameters:
     use_attitude: bool = _declare(
         True, "Tilt each side's beam pattern by the pose's roll (depression - roll on port, "
         "+ roll on starboard) when the pose has an orientation.")
+    world_frame: str = _declare(
+        "map", "TF frame of the canonical pings' poses when the poses' own frame is not a TF "
+        "frame (an XTF's navigation, or a CRS such as EPSG:32619 as frame id; docs/spec.md "
+        "section 6.1).", pattern=(TF_FRAME_NAME, "a TF frame name (letters, digits, _ and /, "
+                                  "no leading /)"))
     input_layout: InputLayout = _declare(
         InputLayout.ROW, "row: one display row (height 1); rows: height 2, port then "
         "starboard, each near to far.")
@@ -176,6 +186,9 @@ class Parameters:
         500, "Canonical pings kept in the published waterfall.", 1, 20000)
     waterfall_rate: float = _declare(
         2.0, "Waterfall publication rate when it has changed, Hz.", 0.01, 100.0)
+    publish_cloud: bool = _declare(
+        True, "Publish each canonical ping as a PointCloud2 on sss/canonical/cloud (live node "
+        "only): one point per finite bin at its ground position in the ping's frame.")
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, object]) -> Parameters:
@@ -236,9 +249,8 @@ def validate_parameters(values: Mapping[str, object]) -> dict[str, ParameterValu
     """
     unknown = sorted(set(values) - set(_BY_NAME))
     if unknown:
-        raise ConfigError(
-            f"unknown parameter {', '.join(unknown)}; known: {', '.join(_BY_NAME)}"
-        )
+        named = ", ".join(f"{name}{did_you_mean(name, _BY_NAME)}" for name in unknown)
+        raise ConfigError(f"unknown parameter {named}; known: {', '.join(_BY_NAME)}")
     merged = dict(DEFAULTS)
     for name, value in values.items():
         merged[name] = _BY_NAME[name].check(_plain(value) if isinstance(value, Enum) else value)

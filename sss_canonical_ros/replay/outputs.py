@@ -153,6 +153,10 @@ class SpooledRows(Protocol):
     def grid(self) -> GroundGrid | None:
         """The run's ground grid, None when no ping fixed it."""
 
+    @property
+    def pose_frame_id(self) -> str:
+        """The TF frame the rows' poses are in (core.frames: never a CRS string)."""
+
 
 def waterfall_blocks(rows: np.ndarray | RowSpool, width: int | None = None,
                      block: int = 1024) -> Iterator[np.ndarray]:
@@ -235,6 +239,7 @@ def write_npz(path: Path, pipe: SpooledRows, values: Mapping, overwrite: bool) -
         # The pose of every row (docs/spec.md section 6.1), NaN where a ping has none.
         "position": meta["position"].reshape(-1, 2),
         "crs": np.array(pipe.crs),
+        "pose_frame_id": np.array(pipe.pose_frame_id if pipe.crs else ""),
         "heading_deg": meta["heading_deg"],
         "roll_deg": meta["roll_deg"],
         "pitch_deg": meta["pitch_deg"],

@@ -216,6 +216,7 @@ def replay(
         values, jobs = _in_use(survey, summary, jobs)
         with _bag(outputs.bag, overwrite, summary) as bag:
             pipe = ChunkWriter(survey.pipeline, bag, summary, waterfall, spools, jobs)
+            pipe.from_navigation = survey.is_xtf
             summary.pose_source = survey.has_pose_source
             run = _Run(survey, pipe, summary, stop, progress)
             try:
