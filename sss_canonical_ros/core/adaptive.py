@@ -136,7 +136,8 @@ class AngularResponse:
             return np.where(inside, np.degrees(np.arccos(np.where(inside, c, 0.5))), np.nan)
 
     def response(self, theta_deg: np.ndarray) -> np.ndarray:
-        """``(n,)`` incidence angles (degrees, NaN allowed) -> ``(2, n)`` estimated mean.
+        """``(n,)`` incidence angles (degrees, NaN allowed), or ``(2, n)`` one row per side
+        (the terrain's), -> ``(2, n)`` estimated mean.
 
         Interpolated between bin centres; see the module docstring for the fall-backs.
         """
@@ -144,16 +145,18 @@ class AngularResponse:
         table = self.table()
         have = np.isfinite(table)
         if not have.any():
-            return np.ones((2, theta.shape[0]))
-        out = np.empty((2, theta.shape[0]))
+            return np.ones((2, theta.shape[-1]))
+        out = np.empty((2, theta.shape[-1]))
         for side in (0, 1):
             source = side if have[side].any() else 1 - side
             ok = have[source]
-            out[side] = np.interp(theta, self._centres[ok], table[source, ok])
+            out[side] = np.interp(theta[side] if theta.ndim == 2 else theta,
+                                  self._centres[ok], table[source, ok])
         return out
 
     def update(self, values: np.ndarray, theta_deg: np.ndarray) -> None:
-        """Add one ping: ``values`` ``(2, n)`` beam-corrected, ``theta_deg`` ``(n,)``.
+        """Add one ping: ``values`` ``(2, n)`` beam-corrected, ``theta_deg`` ``(n,)`` or per
+        side ``(2, n)``.
 
         Samples that are not finite or have no incidence angle (NaN) are ignored.
         """
@@ -209,7 +212,14 @@ class AngularResponse:
             theta = self.incidence_deg(h / centres)
             learn = (theta >= self._min_incidence) & (centres * centres - h * h
                                                       <= max_ground_range * max_ground_range)
-            self.update(out[i], np.where(learn, theta, np.nan))
-            scale = self.response(theta)
-            np.divide(out[i], scale, out=out[i], where=np.isfinite(scale))
+            self.normalise_ping(out[i], theta, learn)
         return out
+
+    def normalise_ping(self, values: np.ndarray, theta_deg: np.ndarray,
+                       learn: np.ndarray) -> None:
+        """Add one ping and divide it by the updated response, in place: ``values`` ``(2, n)``
+        beam-corrected, ``theta_deg`` its incidence ``(n,)`` or per side ``(2, n)`` (NaN: none),
+        ``learn`` where the ping's samples are learnt from (the samples the grid keeps)."""
+        self.update(values, np.where(learn, theta_deg, np.nan))
+        scale = self.response(theta_deg)
+        np.divide(values, scale, out=values, where=np.isfinite(scale))

@@ -12,7 +12,7 @@ from __future__ import annotations
 from enum import Enum
 
 __all__ = ["AltitudeSource", "AltitudeType", "FirstReturnKind", "InputLayout", "Law",
-           "PoseType"]
+           "PoseType", "TerrainFallback", "VerticalReference"]
 
 
 class _StrEnum(str, Enum):
@@ -81,3 +81,21 @@ class FirstReturnKind(_StrEnum):
     BEAM_EDGE = "beam_edge"  # no echo at nadir: the beam's lower edge, h = r * sin(edge)
     NADIR = "nadir"  # a specular spike at nadir: the beam sees it, h = r
     CALIBRATED = "calibrated"  # h = r * the median ratio to a recorded altitude
+
+
+class VerticalReference(_StrEnum):
+    """Where the sonar's height comes from over a DEM (parameter ``vertical_reference``,
+    docs/terrain.md)."""
+
+    ALTITUDE = "altitude"  # the DEM under the sonar plus the ping's altitude (no depth sensor)
+    POSE = "pose"  # the pose's z, an elevation in the DEM's vertical datum (m, up positive)
+
+
+class TerrainFallback(_StrEnum):
+    """Why a ping got the flat model instead of the DEM's terrain (core/terrain_transform.py)."""
+
+    NO_DEM = "no_dem"  # no DEM was given (or it could not be read)
+    NO_POSE = "no_pose"  # no position or heading: the beam plane cannot be placed
+    OUTSIDE_DEM = "outside_dem"  # the DEM has no elevation under the sonar
+    NO_HEIGHT = "no_height"  # vertical_reference pose without a finite z, or no altitude
+    BELOW_SEAFLOOR = "below_seafloor"  # the sonar is not above the DEM at nadir
