@@ -55,6 +55,7 @@ __all__ = [
     "PRECUT",
     "SHADOW",
     "SIDE_OFFSET",
+    "WATER",
     "BeamPlaneProfile",
     "RangeMap",
     "TracedProfile",
@@ -218,8 +219,8 @@ class RangeMap:
     ``ground`` is the horizontal ground range ``G(r)`` (m; non-decreasing in ``r``: 0 before the
     nadir cut, linear in ``r`` across a shadow, the last usable node's beyond the profile);
     ``kind`` says what ``r`` meets (:data:`PRECUT`, :data:`FLOOR`, :data:`SHADOW`,
-    :data:`BEYOND`); ``segment`` is the flat index into the traced profile's tables of the
-    segment holding it.
+    :data:`BEYOND`, :data:`WATER`); ``segment`` is the flat index into the traced profile's
+    tables of the segment holding it.
     """
 
     ground: FloatArray
@@ -228,9 +229,10 @@ class RangeMap:
 
 
 #: What a slant range meets (:attr:`RangeMap.kind`): the first valid segment's line extended
-#: back (ranges up to the nadir cut's: the water column and the nadir zone), lit terrain, a
-#: shadow's range span, or nothing known (beyond the profile).
-PRECUT, FLOOR, SHADOW, BEYOND = 0, 1, 2, 3
+#: back (ranges up to the nadir cut's: the nadir zone), lit terrain, a shadow's range span,
+#: nothing known (beyond the profile), or nothing at all (the water column: shorter than the
+#: line's nearest point).
+PRECUT, FLOOR, SHADOW, BEYOND, WATER = 0, 1, 2, 3, 4
 
 # Table rows (TracedProfile._table): the depth line d = c + s g, and r cos(i) = a + b g + e g^2
 # (the incidence's numerator, core/terrain_transform.py) of every segment.
@@ -245,9 +247,10 @@ class TracedProfile:
     segments), ``depth``, ``slant`` (``R``), ``usable``, ``reach`` (the largest usable slant
     range up to the node); per side ``(2,)``: ``nadir_cut`` (m, where the valid ground starts;
     inf: nowhere), ``cut_range`` (its slant range), ``valid_nodes`` (nodes before the profile
-    ends), ``truncated`` (it ended at unknown terrain before its length); ``layover_ranges``,
-    ``layover_sides`` ``(L,)``: the slant range and side of every layover gap (a gap without a
-    range span); ``has_gaps``: some usable ground starts again after hidden ground.
+    ends), ``truncated`` (it ended at unknown terrain before its length); per gap (hidden
+    ground between usable ground) ``(L,)``: ``gap_near``, ``gap_far`` (the largest slant range
+    before it and the range where the ground is usable again: no larger for a layover gap,
+    which has no range span) and ``gap_sides``; ``has_gaps``.
     """
 
     ground: FloatArray
@@ -259,20 +262,27 @@ class TracedProfile:
     cut_range: FloatArray
     valid_nodes: IntArray
     truncated: BoolArray
-    layover_ranges: FloatArray
-    layover_sides: IntArray
+    gap_near: FloatArray
+    gap_far: FloatArray
+    gap_sides: IntArray
     has_gaps: bool
     _last_reach: float  # the smaller side's largest usable slant range
+    _clamp_precut: bool  # on some side the range falls along the first valid segment
+    _cut_ground: FloatArray  # (2, 1) nadir_cut, finite
     _envelope: FloatArray  # (2 (K + 2),) searched: reach per side, padded, side 1 shifted
-    _table: FloatArray  # (11, 2 (K + 2)) per segment (at its far node): the rows _S .. _LC
+    _table: FloatArray  # (12, 2 (K + 2)) per segment (at its far node): the rows _S .. _RB
     _kind: npt.NDArray[np.int8]  # (2 (K + 2),) what a range ending in the segment meets
 
     def locate(self, ranges: FloatArray, queries: FloatArray | None = None,
-               squares: FloatArray | None = None) -> RangeMap:
+               squares: FloatArray | None = None, step: float = 0.0) -> RangeMap:
         """Where every slant range ``(Q,)`` (non-decreasing, ``< 1e6`` m) meets each side.
 
-        ``queries`` (``ranges`` followed by ``ranges + 4e6``: the sides searched as one) and
-        ``squares`` (``ranges ** 2``), when the caller has them at hand.
+        A range inside a gap's range span maps to the gap's near end, but within ``step`` (the
+        slant resolution, when the ranges are sample edges) of its far end, to the far end: so
+        the footprint of the sample straddling either end stops at the hidden ground, and the
+        hidden ground lies in a footprint of the shadow. ``queries`` (``ranges`` followed by
+        ``ranges + 4e6``: the sides searched as one) and ``squares`` (``ranges ** 2``), when
+        the caller has them at hand.
         """
         nq = ranges.shape[0]
         if queries is None:
@@ -289,17 +299,21 @@ class TracedProfile:
         ground = tab[_A2].take(seg)
         ground *= squares
         ground -= tab[_C2].take(seg)
+        # A range shorter than the line's nearest point never meets it: the water column.
+        np.copyto(kind, WATER, where=ground <= 0.0)
         np.maximum(ground, 0.0, out=ground)
         np.sqrt(ground, out=ground)
         ground -= tab[_SC].take(seg)
         ground *= tab[_IA].take(seg)
-        # A gap's ranges, and those beyond the last usable node, map linearly.
+        if self._clamp_precut:
+            # The range falls along the first valid segment: its line, extended back, would
+            # be met again beyond the cut.
+            np.minimum(ground, self._cut_ground, out=ground, where=kind == PRECUT)
+        # A gap's ranges, and those beyond the last usable node, hold still (see above).
         if self.has_gaps or float(ranges[-1]) > self._last_reach:
-            straight = kind >= SHADOW
-            line = tab[_LS].take(seg)
-            line *= ranges
-            line += tab[_LC].take(seg)
-            np.copyto(ground, line, where=straight)
+            far_end = ranges > tab[_RB].take(seg) - step
+            still = np.where(far_end, tab[_GB].take(seg), tab[_GA].take(seg))
+            np.copyto(ground, still, where=(kind == SHADOW) | (kind == BEYOND))
         return RangeMap(ground=ground, kind=kind, segment=seg)
 
     def depth_at(self, ground: FloatArray, segment: IntArray) -> FloatArray:
@@ -323,14 +337,16 @@ class TracedProfile:
 
 
 #: What a slant range meets (:attr:`RangeMap.kind`): the first valid segment's line extended
-#: back (ranges up to the nadir cut's: the water column and the nadir zone), lit terrain, a
-#: shadow's range span, or nothing known (beyond the profile).
-PRECUT, FLOOR, SHADOW, BEYOND = 0, 1, 2, 3
+#: back (ranges up to the nadir cut's: the nadir zone), lit terrain, a shadow's range span,
+#: nothing known (beyond the profile), or nothing at all (the water column: shorter than the
+#: line's nearest point).
+PRECUT, FLOOR, SHADOW, BEYOND, WATER = 0, 1, 2, 3, 4
 
 # Rows of TracedProfile._table, per segment: the depth line d = c + s g; for G(r) 1 + s^2, c^2,
-# s c and 1 / (1 + s^2); r cos(i) = a + b g + e g^2 (incidence_numerator); and g = lc + ls r,
-# the linear map of a gap's or the beyond's ranges.
-_S, _C, _A2, _C2, _SC, _IA, _A, _B, _E, _LS, _LC = range(11)
+# s c and 1 / (1 + s^2); r cos(i) = a + b g + e g^2 (incidence_numerator); and for a gap's or
+# the beyond's ranges, the ground at its near and far ends and the far end's range.
+_S, _C, _A2, _C2, _SC, _IA, _A, _B, _E, _GA, _GB, _RB = range(12)
+_ROWS = 12
 
 
 @functools.lru_cache(maxsize=8)
@@ -339,9 +355,9 @@ def _node_ground(spacing: float, n1: int) -> FloatArray:
 
 
 def _tables(nodes: FloatArray, profile: BeamPlaneProfile, depth: FloatArray) -> FloatArray:
-    """``(11, 2, K + 1)`` per segment (node ``k - 1`` to ``k``, stored at ``k``; column 0 copies
+    """``(12, 2, K + 1)`` per segment (node ``k - 1`` to ``k``, stored at ``k``; column 0 copies
     column 1), from the nodes as sampled (before any node moves: a moved node stays on its
-    segment's line); the linear map rows are left 0."""
+    segment's line); the gap rows are left 0."""
     across, along = profile.across_slope, profile.along_slope
     values = np.empty((3,) + depth.shape)  # depth, 1 / N, (dz/dg) / N at every node
     values[0] = depth
@@ -357,7 +373,7 @@ def _tables(nodes: FloatArray, profile: BeamPlaneProfile, depth: FloatArray) -> 
     slope[..., 0] = slope[..., 1]
     at0 = values - slope * nodes  # each line's value at g = 0 (column 0 gets node 0's own)
     at0[..., 0] = at0[..., 1]
-    t = np.zeros((11,) + depth.shape)
+    t = np.zeros((_ROWS,) + depth.shape)
     s, c = slope[0], at0[0]
     u1, u0, w1, w0 = slope[1], at0[1], slope[2], at0[2]
     t[_S], t[_C] = s, c
@@ -376,18 +392,24 @@ def _tables(nodes: FloatArray, profile: BeamPlaneProfile, depth: FloatArray) -> 
     return t
 
 
-def trace(profile: BeamPlaneProfile, tan_nadir: float) -> TracedProfile:
+def trace(profile: BeamPlaneProfile, tan_nadir: float, tolerance: float = 0.0
+          ) -> TracedProfile:
     """Trace ``profile``: visibility, the nadir cut, first-return ground, re-entries.
+
+    ``tolerance`` (m): a lit node whose slant range falls short of a nearer one's by no more
+    than this is usable still (the transform gives half a sample: a dip of the range within a
+    sample is no layover at the sonar's resolution).
 
     >>> t = trace(flat_profile(10.0, 50.0), math.tan(math.radians(30.0)))
     >>> round(float(t.nadir_cut[0]), 6), t.locate(np.array([5.0, 20.0])).ground[1].round(6).tolist()
     (5.773503, [0.0, 17.320508])
     """
     with np.errstate(divide="ignore", invalid="ignore"):
-        return trace_unchecked(profile, tan_nadir)
+        return trace_unchecked(profile, tan_nadir, tolerance)
 
 
-def trace_unchecked(profile: BeamPlaneProfile, tan_nadir: float) -> TracedProfile:
+def trace_unchecked(profile: BeamPlaneProfile, tan_nadir: float, tolerance: float = 0.0
+                    ) -> TracedProfile:
     """:func:`trace` without its floating-point error state (the caller sets one: the depth
     over the nadir's ground range 0 is +inf, and the profile may end in NaN)."""
     depth = profile.depth.copy()  # the cut and re-entry nodes move
@@ -403,33 +425,41 @@ def trace_unchecked(profile: BeamPlaneProfile, tan_nadir: float) -> TracedProfil
     table = _tables(nodes, profile, depth)
     cut = _cut(ground, depth, slant, table, lit, tan_nadir)
     post = np.arange(n1) >= np.array([[cut[0]], [cut[1]]])
-    # Usable: lit, from the cut on, and at the running maximum of those nodes' slant ranges.
-    candidate = np.where(lit & post, slant, -np.inf)
-    reach = np.maximum.accumulate(candidate, axis=1)
-    usable = (candidate == reach) & post
+    # Usable: lit, from the cut on, and not (beyond the tolerance) short of the running
+    # maximum of those nodes' slant ranges.
+    lit &= post
+    reach = np.maximum.accumulate(np.where(lit, slant, -np.inf), axis=1)
+    usable = lit.copy()
+    usable[:, 1:] &= slant[:, 1:] >= reach[:, :-1] - tolerance
     entry_side, entry = np.nonzero(usable[:, 1:] > usable[:, :-1])
     entry += 1
     inner = entry - 1 > np.array(cut)[entry_side]  # a gap after the cut node, not the cut
     entry_side, entry = entry_side[inner], entry[inner]
-    layover_r, layover_s = np.empty(0), np.empty(0, dtype=np.intp)
+    gap_near = gap_far = np.empty(0)
     if entry.size:
         steepest = np.minimum.accumulate(tangent, axis=1)[entry_side, entry - 1]
-        layover = _reenter(ground, depth, slant, table, entry_side, entry, steepest,
-                           reach[entry_side, entry - 1], lit[entry_side, entry - 1])
+        gap_near = reach[entry_side, entry - 1]  # the largest usable range before the gap
+        _reenter(ground, depth, slant, table, entry_side, entry, steepest,
+                 gap_near - tolerance, lit[entry_side, entry - 1])
         usable[entry_side, entry - 1] = True
-        reach[entry_side, entry - 1] = slant[entry_side, entry - 1]
-        layover_r, layover_s = slant[entry_side[layover], entry[layover] - 1], entry_side[layover]
+        gap_far = slant[entry_side, entry - 1]
+        np.maximum(reach[entry_side, entry - 1], gap_far, out=gap_far)  # a copy: fancy index
+        reach[entry_side, entry - 1] = gap_far
     envelope, kinds, padded = _lookups(ground, slant, reach, usable, post, valid_nodes, table,
                                        cut, entry_side, entry)
     found = [k < n1 for k in cut]
+    cut_ground = np.array([[ground[i, k] if found[i] else 0.0] for i, k in enumerate(cut)])
+    falls = any(found[i] and k + 1 < n1 and slant[i, k + 1] < slant[i, k]
+                for i, k in enumerate(cut))
     return TracedProfile(
         ground=ground, depth=depth, slant=slant, usable=usable, reach=reach,
         nadir_cut=np.array([ground[i, k] if found[i] else np.inf for i, k in enumerate(cut)]),
         cut_range=np.array([slant[i, k] if found[i] else np.inf for i, k in enumerate(cut)]),
         valid_nodes=valid_nodes, truncated=valid_nodes < n1,
-        layover_ranges=layover_r, layover_sides=layover_s, has_gaps=bool(entry.size),
+        gap_near=gap_near, gap_far=gap_far, gap_sides=entry_side, has_gaps=bool(entry.size),
         _last_reach=min(float(reach[i, int(valid_nodes[i]) - 1]) if valid_nodes[i] else -1.0
                         for i in (0, 1)),
+        _clamp_precut=falls, _cut_ground=cut_ground,
         _envelope=envelope, _table=padded, _kind=kinds,
     )
 
@@ -473,7 +503,7 @@ def _lookups(ground: FloatArray, slant: FloatArray, reach: FloatArray, usable: B
     terrain = usable[:, 1:] & usable[:, :-1]
     terrain[entry_side, entry - 2] = False  # the hidden ground before each re-entry
     kinds[:, 1:n1] = np.where(terrain, FLOOR, SHADOW)
-    padded = np.zeros((11, 2, n1 + 1))
+    padded = np.zeros((_ROWS, 2, n1 + 1))
     padded[:, :, :n1] = table
     for side in (0, 1):
         k, end = cut[side], int(valid_nodes[side])
@@ -488,35 +518,36 @@ def _lookups(ground: FloatArray, slant: FloatArray, reach: FloatArray, usable: B
         # Beyond the last usable node the ground stays where it ends (finite, unlit).
         last = np.flatnonzero(usable[side, :end])
         padded[:, side, end:] = 0.0
-        padded[_LC, side, end:] = ground[side, last[-1]] if last.size else 0.0
+        padded[_GA:_RB, side, end:] = ground[side, last[-1]] if last.size else 0.0
     envelope[1] += SIDE_OFFSET
     if entry.size:
-        _gap_lines(ground, slant, usable, padded, kinds)
-    return envelope.reshape(-1), kinds.reshape(-1), padded.reshape(11, -1)
+        _gap_ends(ground, slant, usable, padded, kinds)
+    # A gap's and the beyond's ranges take the rows _GA .. _RB; their quadratic must still
+    # meet them (so that they are not taken for the water column).
+    held = kinds >= SHADOW
+    padded[_A2][held] = 1.0
+    padded[_C2][held] = 0.0
+    return envelope.reshape(-1), kinds.reshape(-1), padded.reshape(_ROWS, -1)
 
 
-def _gap_lines(ground: FloatArray, slant: FloatArray, usable: BoolArray, table: FloatArray,
-               kinds: npt.NDArray[np.int8]) -> None:
-    """The linear range-to-ground map of every gap segment (in place): between the last usable
-    node before it and its far node (a re-entry's moved node)."""
+def _gap_ends(ground: FloatArray, slant: FloatArray, usable: BoolArray, table: FloatArray,
+              kinds: npt.NDArray[np.int8]) -> None:
+    """The near and far ends of every gap segment (in place): the last usable node before it
+    and its far node (a re-entry's moved node)."""
     side, k = np.nonzero(kinds[:, :-1] == SHADOW)
-    idx = np.where(usable, np.arange(usable.shape[1]), -1)
-    prev = np.maximum.accumulate(idx, axis=1)
+    prev = np.maximum.accumulate(np.where(usable, np.arange(usable.shape[1]), 0), axis=1)
     p = prev[side, k - 1]
-    g0, g1 = ground[side, p], ground[side, k]
-    r0, r1 = slant[side, p], slant[side, k]
-    span = r1 - r0
-    ls = np.where(span > 0, (g1 - g0) / np.where(span > 0, span, 1.0), 0.0)
-    table[_LS, side, k] = ls
-    table[_LC, side, k] = g0 - ls * r0
+    table[_GA, side, k] = ground[side, p]
+    table[_GB, side, k] = ground[side, k]
+    table[_RB, side, k] = slant[side, k]
 
 
 def _reenter(ground: FloatArray, depth: FloatArray, slant: FloatArray, table: FloatArray,
              side: IntArray, entry: IntArray, occluder: FloatArray, reached: FloatArray,
-             lit_before: BoolArray) -> BoolArray:
+             lit_before: BoolArray) -> None:
     """Move node ``entry - 1`` of each re-entry to where the usable ground starts again inside
-    segment ``(entry - 1, entry)`` (in place); True where the range bound it (layover: a gap
-    without a range span) rather than the shadow's ray."""
+    segment ``(entry - 1, entry)`` (in place): where the ray grazing the occluder meets it, or
+    (layover) where its range first reaches ``reached``, whichever is farther."""
     g0, g1 = ground[side, entry - 1], ground[side, entry]
     s, c = table[_S, side, entry], table[_C, side, entry]  # the segment's line
     shadow_end = np.where(lit_before, g0, c / (occluder - s))
@@ -532,4 +563,3 @@ def _reenter(ground: FloatArray, depth: FloatArray, slant: FloatArray, table: Fl
     ground[side, entry - 1] = g
     depth[side, entry - 1] = d
     slant[side, entry - 1] = np.where(at_range, reached, np.hypot(g, d))
-    return at_range

@@ -61,10 +61,28 @@ from sss_canonical_ros.core.terrain import (
 )
 from sss_canonical_ros.core.transform import ground_grid_for, sides_to_display
 
-__all__ = ["HOLE_CELLS", "TerrainCounts", "TerrainPing", "TerrainTransform"]
+__all__ = ["HOLE_CELLS", "SampleGeometry", "TerrainCounts", "TerrainPing", "TerrainTransform"]
 
 #: Holes in the DEM up to this many cells long are bridged linearly along the profile.
 HOLE_CELLS = 3.0
+
+
+class SampleGeometry(NamedTuple):
+    """Where every slant-range sample of one ping meets the terrain, per side ``(2, n)`` near
+    to far (:meth:`TerrainTransform.geometry`): ``ground`` range (m, horizontal from the nadir),
+    ``depth`` below the sonar (m), ``depression_deg`` of the ray, ``incidence_deg`` on the
+    DEM's normal, NaN where the sample meets no lit terrain; ``kind``
+    (core.terrain.PRECUT, FLOOR, SHADOW, BEYOND); ``nadir_cut`` ``(2,)`` m; ``fallback`` as
+    :class:`TerrainPing`'s (the geometry is then the flat floor's); ``altitude`` (m)."""
+
+    ground: FloatArray
+    depth: FloatArray
+    depression_deg: FloatArray
+    incidence_deg: FloatArray
+    kind: np.ndarray
+    nadir_cut: FloatArray
+    fallback: TerrainFallback | None
+    altitude: float
 
 
 class TerrainPing(NamedTuple):
@@ -286,7 +304,8 @@ class TerrainTransform:
             roll = float(roll_deg) if math.isfinite(roll_deg) else 0.0
             # Water-column samples, nulls of B and the law divide by zero: masked after.
             with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-                traced = trace_unchecked(profile, self._tan_nadir)
+                traced = trace_unchecked(profile, self._tan_nadir,
+                                         0.5 * self._config.slant_resolution)
                 samples = self._samples(traced, profile, slant, grid, roll)
                 out = self._resample(row, samples, slant, grid)
             result = TerrainPing(out, fallback, profile.altitude, z_nadir, samples.shadow,
@@ -295,6 +314,35 @@ class TerrainTransform:
         return result
 
     __call__ = ping
+
+    def geometry(self, n_samples: int, altitude: float, x: float, y: float, heading_deg: float,
+                 z: float = math.nan) -> SampleGeometry | None:
+        """Every sample's ground range, depth, depression and incidence for a ping of
+        ``n_samples`` per side (the arguments of :meth:`ping`); None without a profile (no
+        valid altitude for the flat fallback). Nothing is counted; for figures and checks."""
+        grid = self.grid_for(n_samples)
+        if self._slant is None or self._slant.edges.shape[0] != n_samples + 1:
+            self._slant = _Slant.of(n_samples, self._config)
+        slant = self._slant
+        profile, fallback, _ = self._profile(float(altitude), float(x), float(y),
+                                             float(heading_deg), float(z), grid)
+        if profile is None:
+            return None
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            traced = trace_unchecked(profile, self._tan_nadir,
+                                     0.5 * self._config.slant_resolution)
+            where = traced.locate(*slant.window(0, n_samples),
+                                  step=self._config.slant_resolution)
+            g, seg, kind = where.ground[:, 1::2], where.segment[:, 1::2], where.kind[:, 1::2]
+            d = traced.depth_at(g, seg)
+            cos_i = traced.incidence_numerator(g, seg) * slant.inv_centres
+            lit = (cos_i > 0.0) & (kind == FLOOR)
+            depression = np.degrees(np.arcsin(np.clip(d * slant.inv_centres, -1.0, 1.0)))
+            incidence = np.degrees(np.arccos(np.clip(cos_i, -1.0, 1.0)))
+        nan = np.nan
+        return SampleGeometry(np.where(lit, g, nan), np.where(lit, d, nan),
+                              np.where(lit, depression, nan), np.where(lit, incidence, nan),
+                              kind.copy(), traced.nadir_cut.copy(), fallback, profile.altitude)
 
     # -- internals -------------------------------------------------------------------------
 
@@ -343,9 +391,10 @@ class TerrainTransform:
             traced.truncated,
             np.hypot(grid.max_ground_range, traced.depth[sides, traced.valid_nodes - 1]),
             traced.reach[sides, far_node]))
+        r_far = max(float(r_far), r_near)  # the grid may end before the cut (-inf: no reach)
         dr, r0 = cfg.slant_resolution, cfg.first_sample_range
         k0 = max(0, math.floor((r_near - r0) / dr) - 1)
-        k1 = min(n, math.ceil((float(r_far) - r0) / dr) + 2)
+        k1 = min(n, math.ceil((r_far - r0) / dr) + 2)
         return (k0, k1) if k1 > k0 else (0, 0)
 
     def _samples(self, traced: TracedProfile, profile: BeamPlaneProfile, slant: _Slant,
@@ -354,7 +403,7 @@ class TerrainTransform:
         n = slant.centres.shape[0]
         k0, k1 = self._window(traced, profile.spacing, grid, n)
         q = k1 - k0
-        where = traced.locate(*slant.window(k0, k1))
+        where = traced.locate(*slant.window(k0, k1), step=self._config.slant_resolution)
         g_max = grid.max_ground_range
         g_lo = np.minimum(traced.nadir_cut, g_max)[:, np.newaxis]
         edges = np.maximum(where.ground[:, 0::2], g_lo)
@@ -371,7 +420,7 @@ class TerrainTransform:
         lit &= floor
         if traced.has_gaps:
             hidden |= kind == SHADOW
-        layover = self._layover(traced, lit, k0, q)
+        layover, spanned = self._spanned_gaps(traced, lit, k0, q)
         # Undefined samples keep their factor (bin_means and the adaptive law mask them), but
         # at a null of B, which the flat transform's adaptive law learns as 0.
         defined = lit
@@ -379,10 +428,10 @@ class TerrainTransform:
             defined = lit & (factor < np.inf)
             np.copyto(factor, 0.0, where=~defined)
         inside = None
-        shadow = 0
+        shadow = spanned
         if self._adaptive is not None or hidden.any():
             inside = (g >= g_lo) & (g <= g_max)
-            shadow = int(np.count_nonzero(hidden & inside))
+            shadow += int(np.count_nonzero(hidden & inside))
         # The adaptive law's angle, by its own rule (NaN outside (0, 1)), as the flat transform.
         theta = (self._adaptive.incidence_deg(np.where(lit, cos_i, np.nan))
                  if self._adaptive is not None else cos_i)
@@ -392,18 +441,23 @@ class TerrainTransform:
                         learn=lit & inside if inside is not None else lit, shadow=shadow,
                         layover=layover, beyond_dem=beyond)
 
-    def _layover(self, traced: TracedProfile, lit: np.ndarray, k0: int, q: int) -> int:
-        """Unlight (in place) the samples whose footprints hold a layover gap; their count."""
-        if traced.layover_ranges.size == 0:
-            return 0
+    def _spanned_gaps(self, traced: TracedProfile, lit: np.ndarray, k0: int, q: int
+                      ) -> tuple[int, int]:
+        """Unlight (in place) the samples whose range interval holds a whole gap (a layover
+        gap, a shadow narrower than a sample: their footprints would span the hidden ground);
+        how many for layover, how many for shadow."""
+        if not traced.has_gaps:
+            return 0, 0
         cfg = self._config
-        j = np.floor((traced.layover_ranges - cfg.first_sample_range)
-                     / cfg.slant_resolution).astype(np.intp) - k0
-        keep = (j >= 0) & (j < q)
-        side, j = traced.layover_sides[keep], j[keep]
+        dr, r0 = cfg.slant_resolution, cfg.first_sample_range
+        near = np.floor((traced.gap_near - r0) / dr).astype(np.intp)
+        j = near - k0
+        layover = traced.gap_far <= traced.gap_near
+        keep = (layover | (near == np.floor((traced.gap_far - r0) / dr))) & (j >= 0) & (j < q)
+        side, j, layover = traced.gap_sides[keep], j[keep], layover[keep]
         hit = lit[side, j]
         lit[side, j] = False
-        return int(hit.sum())
+        return int(np.count_nonzero(hit & layover)), int(np.count_nonzero(hit & ~layover))
 
     def _factor(self, d: FloatArray, g: FloatArray, inv_r: FloatArray, cos_i: FloatArray,
                 roll: float) -> FloatArray:
