@@ -6,6 +6,7 @@ from typing import Any
 
 __all__ = [
     "BagError",
+    "BathymetryError",
     "ConfigError",
     "EvaluationError",
     "GridError",
@@ -36,6 +37,11 @@ class PingFormatError(SssCanonicalError, ValueError):
 
 class BagError(SssCanonicalError):
     """A bag cannot be read or written: missing, truncated, corrupt, or an unknown topic."""
+
+
+class BathymetryError(SssCanonicalError):
+    """A bathymetry grid (DEM) cannot be used: not a readable GeoTIFF, no georeferencing, an
+    unknown unit, or a CRS the poses cannot be placed in (io/bathymetry.py)."""
 
 
 class XtfError(SssCanonicalError):

@@ -11,8 +11,8 @@ point belongs to the slant sample whose range interval holds its
 range. A sample is corrected at the usable point its centre's range meets (the ray's
 depression for the beam, found by bisection of ``k`` as test/reference.py does, and the
 incidence on the normal ``(-dz/da, -dz/dg, 1)``), and is dropped when its centre meets no
-usable point (a shadow), when it is lit the wrong way, or when its range interval holds the
-whole of a gap. A bin is the mean of the corrected samples over its usable points, with the
+usable point (a shadow), when it is lit the wrong way or more obliquely than the grazing
+limit (unless the flat floor would be), or when its range interval holds the whole of a gap. A bin is the mean of the corrected samples over its usable points, with the
 points' ground length as weights. Its cover (the fraction of the bin's points that count) and
 how fast the range grows over it let a test compare only the bins that are whole in both and
 well-conditioned (on a face square to the ray a sample's footprint is long, and which of two
@@ -31,7 +31,8 @@ from sss_canonical_ros.core.terrain import BeamPlaneProfile
 
 
 def _side(samples, g_nodes, depth, across, along, *, dr, r0, dg, m, law, beam_correction,
-          beam_width_deg, depression_deg, nadir_angle_deg, g_max, step):
+          beam_width_deg, depression_deg, nadir_angle_deg, g_max, step, altitude,
+          max_incidence_deg=80.0):
     n = samples.shape[0]
     valid = np.isfinite(depth)
     end = int(np.argmin(valid)) if not valid.all() else valid.size
@@ -68,6 +69,7 @@ def _side(samples, g_nodes, depth, across, along, *, dr, r0, dg, m, law, beam_co
     c0 = d[start] - slope * g[start]
     a = 1.0 + slope * slope
     early = at == start
+    met |= early  # its centre before the cut: on the line extended back
     g_line = (np.sqrt(np.maximum(a * centre**2 - c0 * c0, 0.0)) - slope * c0) / a
     gj = np.where(early, g_line, gj)
     dj = np.where(early, c0 + slope * g_line, dj)
@@ -87,7 +89,14 @@ def _side(samples, g_nodes, depth, across, along, *, dr, r0, dg, m, law, beam_co
         lam = {"none": np.ones(n), "cos": cos_i, "cos2": cos_i * cos_i,
                "cot": cos_i / sin_i}[law]
         corrected = samples / (beam * lam)
-    counted = met & (cos_i > 0) & (beam * lam > 0) & np.isfinite(corrected)
+    # Lit more obliquely than max_incidence_deg from the normal (or, where the flat floor
+    # would be lit nearly so, than 2 deg past it, in cos): a shadow's fringe.
+    limit = np.minimum(math.cos(math.radians(max_incidence_deg)),
+                       altitude / centre - math.sin(math.radians(2.0)))
+    # (Its point lies up to a step past the centre's range: the flat floor's own incidence at
+    # the centre must stay lit.)
+    counted = met & (cos_i > 0) & (cos_i >= limit * (1 - 1e-4)) & (beam * lam > 0)
+    counted &= np.isfinite(corrected)
     # A sample whose range interval holds a whole gap (between consecutive usable points): a
     # layover gap (its hidden points lit), or a shadow narrower than a sample.
     for a in np.flatnonzero(np.diff(idx) > 1):
@@ -146,7 +155,8 @@ def terrain_reference(row: np.ndarray, profile: BeamPlaneProfile, roll_deg: floa
     depression = kw.pop("depression_deg")
     port, starboard = (
         _side(samples, nodes, profile.depth[side], profile.across_slope[side],
-              profile.along_slope[side], depression_deg=depression + tilt, step=step, **kw)
+              profile.along_slope[side], depression_deg=depression + tilt, step=step,
+              altitude=profile.altitude, **kw)
         for side, samples, tilt in ((0, row[:n][::-1], -roll_deg), (1, row[n:], roll_deg)))
     return Reference(*(np.concatenate([p[::-1], s]) for p, s in zip(port, starboard,
                                                                       strict=True)))

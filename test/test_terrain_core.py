@@ -218,7 +218,7 @@ def test_rough_terrain_matches_the_brute_force(across, along, amplitude, wavelen
     ping = t.ping(row, altitude, x=0.0, y=0.0, heading_deg=heading, roll_deg=roll)
     assert ping.fallback is None
     profile, _ = sample_profile(dem, 0.0, 0.0, heading, t.profile_spacing,
-                                math.ceil((36.0 + 0.16) / t.profile_spacing) + 2,
+                                math.ceil(44.0 / t.profile_spacing) + 1,
                                 altitude=altitude)
     assert profile is not None
     want, cover, growth, least, most = terrain_reference(
@@ -231,6 +231,11 @@ def test_rough_terrain_matches_the_brute_force(across, along, amplitude, wavelen
     # footprints, either of which is right to within a sample).
     whole = (cover == 1.0) & (growth > 0.2)
     whole[1:-1] &= whole[:-2] & whole[2:]
+    # Not the two bins past the nadir cut: the sample straddling it has its centre in the
+    # nadir zone, corrected on the first segment extended back here, at the cut there.
+    cut = t.geometry(n, altitude, x=0.0, y=0.0, heading_deg=heading).nadir_cut
+    ground = np.abs(t.grid.display_offsets)
+    whole &= ground > np.where(t.grid.display_offsets < 0, cut[0], cut[1]) + 0.25
     assert whole.sum() > 200
     assert np.isfinite(got[whole]).all()
     # Away from grazing and (for cot) normal incidence: there a law divides by cos(i) or

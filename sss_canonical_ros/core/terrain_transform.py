@@ -18,8 +18,9 @@ every slant-range sample to its first intersection with it. Each sample then has
   ``N = sqrt(1 + (dz/dg)^2 + (dz/da)^2)``, for the Lambertian law (the adaptive law learns its
   angular response against it).
 
-Samples in acoustic shadow (and lit the wrong way, ``cos i <= 0``), in a layover gap, or
-beyond the DEM are NaN and counted. The nadir cut is where the ray's angle from the vertical
+Samples in acoustic shadow (and its fringe: lit more obliquely than ``max_incidence_deg``, 80
+by default, from the normal, or from behind), in a layover gap, or beyond the DEM are NaN and
+counted. The nadir cut is where the ray's angle from the vertical
 reaches ``nadir_angle_deg``. A ping whose nadir is outside the DEM (or without a pose, or whose
 sonar is not above the DEM) falls back to the flat model at its altitude, counted by reason:
 the flat model is the same tracer over a flat floor, so that both share one adaptive state and
@@ -61,10 +62,17 @@ from sss_canonical_ros.core.terrain import (
 )
 from sss_canonical_ros.core.transform import ground_grid_for, sides_to_display
 
-__all__ = ["HOLE_CELLS", "SampleGeometry", "TerrainCounts", "TerrainPing", "TerrainTransform"]
+__all__ = ["GRAZING_MARGIN", "HOLE_CELLS", "MAX_INCIDENCE_DEG", "SampleGeometry", "TerrainCounts", "TerrainPing",
+           "TerrainTransform"]
 
 #: Holes in the DEM up to this many cells long are bridged linearly along the profile.
 HOLE_CELLS = 3.0
+#: Samples lit more obliquely than this from the DEM's normal are a shadow's fringe (deg): their
+#: echo is at the noise floor (docs/terrain.md has the measured trade-off)...
+MAX_INCIDENCE_DEG = 80.0
+#: ... unless the flat floor at that range is lit nearly as obliquely: the limit is then the
+#: flat floor's cos(incidence) less this (about 2 deg more oblique at far range).
+GRAZING_MARGIN = math.sin(math.radians(2.0))
 
 
 class SampleGeometry(NamedTuple):
@@ -216,6 +224,11 @@ class TerrainTransform:
         grid: the run's ground grid (default: fixed by the first ping, as the flat transform).
         profile_spacing: node spacing of the beam-plane profile, m (default: half a DEM cell,
             at least half a ground bin).
+        max_incidence_deg: a sample lit more obliquely than this (from the DEM's normal) is
+            a shadow's fringe: its echo is below the noise, and dividing by the law would
+            only amplify the noise; NaN and counted as shadow. Where the flat floor at that
+            range is lit nearly as obliquely, the limit is 2 deg or so past the flat floor's
+            incidence (:data:`GRAZING_MARGIN`).
 
     >>> from sss_canonical_ros.core.elevation import GridElevation
     >>> cfg = CanonicalConfig(slant_resolution=0.03, ground_resolution=0.05,
@@ -233,7 +246,8 @@ class TerrainTransform:
 
     def __init__(self, config: CanonicalConfig, dem: ElevationModel | None, *,
                  vertical_reference: VerticalReference | str = VerticalReference.ALTITUDE,
-                 grid: GroundGrid | None = None, profile_spacing: float | None = None) -> None:
+                 grid: GroundGrid | None = None, profile_spacing: float | None = None,
+                 max_incidence_deg: float = MAX_INCIDENCE_DEG) -> None:
         if not isinstance(config, CanonicalConfig):
             raise TypeError(f"config must be a CanonicalConfig, got {type(config).__name__}")
         self._config = config
@@ -253,6 +267,9 @@ class TerrainTransform:
             raise ValueError(f"profile_spacing must be > 0 m, got {profile_spacing!r}")
         self.profile_spacing = float(profile_spacing)
         self._max_hole = int(HOLE_CELLS * cell / self.profile_spacing) if dem is not None else 0
+        if not 0.0 < max_incidence_deg <= 90.0:
+            raise ValueError(f"max_incidence_deg must be in (0, 90], got {max_incidence_deg!r}")
+        self._cos_grazing = math.cos(math.radians(max_incidence_deg))
         self._k = beam_k(config.beam_width_deg)
         self._beam_nulls = config.beam_correction and self._k >= math.pi  # B has a null in view
         self._level_axes = beam_axis_coefficients(
@@ -352,8 +369,7 @@ class TerrainTransform:
         """The ping's profile, or the flat one at its altitude with the reason (or None)."""
         assert self._slant is not None
         r_max = float(self._slant.edges[-1])
-        # Far enough that a footprint straddling the grid's end keeps its centre on the profile.
-        length = min(grid.max_ground_range, r_max) + 2.0 * self._config.slant_resolution
+        length = self._profile_length(grid.max_ground_range, r_max, altitude)
         fallback: TerrainFallback | None = None
         z_nadir = math.nan
         pose_ref = self.vertical_reference is VerticalReference.POSE
@@ -376,6 +392,16 @@ class TerrainTransform:
         if not (math.isfinite(altitude) and altitude > 0):
             return None, fallback, z_nadir
         return flat_profile(altitude, max(length, r_max) + 1.0), fallback, z_nadir
+
+    def _profile_length(self, g_max: float, r_max: float, altitude: float) -> float:
+        """How far out to sample the terrain (m): past the centre of the sample that straddles
+        the grid's end (near the nadir a footprint can be metres long), with room for terrain
+        that rises there (it meets the range farther out), never past the slant range."""
+        dr = self._config.slant_resolution
+        h = altitude if math.isfinite(altitude) and altitude > 0 else 0.0
+        r_end = math.sqrt(g_max * g_max + h * h) + 2.0 * dr
+        flat = math.sqrt(max(r_end * r_end - h * h, 0.0))
+        return min(r_max, 1.25 * max(g_max, flat) + 2.0 * dr) + 2.0 * self.profile_spacing
 
     def _window(self, traced: TracedProfile, spacing: float, grid: GroundGrid, n: int
                 ) -> tuple[int, int]:
@@ -414,9 +440,15 @@ class TerrainTransform:
         cos_i = traced.incidence_numerator(g, seg)
         cos_i *= inv_r
         factor = self._factor(d, g, inv_r, cos_i, roll)
-        lit = cos_i > 0.0  # NaN beyond the DEM
+        # Lit: cos i above the grazing limit's, or if lower, a margin under the flat floor's
+        # at that range (a flat DEM keeps what the flat transform keeps, a nearly flat one
+        # too). NaN beyond the DEM.
+        grazing = profile.altitude * inv_r
+        grazing -= GRAZING_MARGIN
+        np.minimum(grazing, self._cos_grazing, out=grazing)
+        lit = cos_i >= grazing
         floor = kind <= FLOOR  # the terrain, or its line before the cut (clipped away)
-        hidden = floor > lit  # lit the wrong way (cos i <= 0): in its own shadow
+        hidden = floor > lit  # lit at grazing incidence or from behind: a shadow's fringe
         lit &= floor
         if traced.has_gaps:
             hidden |= kind == SHADOW

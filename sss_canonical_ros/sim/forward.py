@@ -28,6 +28,7 @@ __all__ = [
     "PEAK_LEVEL",
     "footprint_means",
     "intensity_gain",
+    "quantise_intensity",
     "side_cells",
     "simulate_line",
     "visible",
@@ -127,7 +128,7 @@ def intensity_gain(options: SurveyOptions) -> float:
     return PEAK_LEVEL / peak if peak > 0 else 1.0
 
 
-def _quantise(intensity: np.ndarray, options: SurveyOptions) -> np.ndarray:
+def quantise_intensity(intensity: np.ndarray, options: SurveyOptions) -> np.ndarray:
     """Fractions of full scale -> the encoding's samples (integers saturate at full scale)."""
     dtype = options.sample_dtype
     if dtype.kind == "f":
@@ -175,5 +176,5 @@ def simulate_line(
         if looks > 0:
             sides *= rng.gamma(looks, 1.0 / looks, size=sides.shape)
         sides += rng.exponential(NOISE_FLOOR, size=sides.shape)
-        out[lo:hi] = _quantise(sides_to_display(sides), options)
+        out[lo:hi] = quantise_intensity(sides_to_display(sides), options)
     return out

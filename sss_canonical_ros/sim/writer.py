@@ -44,6 +44,7 @@ from sss_canonical_ros.errors import SimulationError
 from sss_canonical_ros.evaluation.pairs import save_pair
 from sss_canonical_ros.io.pings import ping_image_fields
 from sss_canonical_ros.render.mono8 import to_mono8, write_png
+from sss_canonical_ros.sim.options import SurveyOptions
 from sss_canonical_ros.sim.pairs import survey_keypoints, survey_pairs
 from sss_canonical_ros.sim.survey import Survey, SurveyLine, canonical_config, survey_to_world
 from sss_canonical_ros.sim.truth import bin_world_positions
@@ -51,10 +52,13 @@ from sss_canonical_ros.sim.truth import bin_world_positions
 __all__ = [
     "ALTITUDE_TOPIC",
     "FRAME_ID",
+    "WORLD_FRAME",
     "check_output_dir",
+    "options_parameters",
     "PING_TOPIC",
     "POSE_TOPIC",
     "survey_parameters",
+    "write_line_bag",
     "write_survey",
 ]
 
@@ -69,7 +73,12 @@ POSE_EVERY = 2
 
 def survey_parameters(survey: Survey) -> dict[str, ParameterValue]:
     """The node's parameters for this survey's sonar, validated like the node would."""
-    cfg = canonical_config(survey.options)
+    return options_parameters(survey.options)
+
+
+def options_parameters(options: SurveyOptions) -> dict[str, ParameterValue]:
+    """The node's parameters for the sonar of ``options`` (and its poses on /odom)."""
+    cfg = canonical_config(options)
     values: dict[str, object] = {
         name: getattr(cfg, name) for name in cfg.field_names() if name in DEFAULTS}
     values.update(pose_topic=POSE_TOPIC, pose_type="odometry")
@@ -120,9 +129,12 @@ def _write_truth(path: Path, survey: Survey, line: SurveyLine, bin_truth: bool,
         np.savez(f, **arrays)  # type: ignore[arg-type]  # numpy's stub types allow_pickle
 
 
-def _write_bag(path: Path, line: SurveyLine, encoding: str, overwrite: bool,
-               progress: Callable[[int], None] | None,
-               track: tuple[np.ndarray, np.ndarray, float]) -> None:
+def write_line_bag(path: Path, line: SurveyLine, encoding: str,
+                   track: tuple[np.ndarray, np.ndarray, float], *, overwrite: bool = False,
+                   progress: Callable[[int], None] | None = None,
+                   frame: str = WORLD_FRAME) -> None:
+    """The bag of one line (module docstring): its pings, altitudes and poses along ``track``
+    (``east``, ``north`` per ping, the heading) in ``frame``."""
     from sss_canonical_ros.core.pose import angles_to_quaternion
     from sss_canonical_ros.io.bags import BagWriter  # rosbags: the optional "bags" extra
 
@@ -138,7 +150,7 @@ def _write_bag(path: Path, line: SurveyLine, encoding: str, overwrite: bool,
             bag.write_float32(ALTITUDE_TOPIC, t, float(line.altitudes[i]))
             if i % POSE_EVERY == 0 or i == last:
                 q = tuple(float(v) for v in angles_to_quaternion(heading, roll[i], pitch[i]))
-                bag.write_odometry(POSE_TOPIC, t, t, WORLD_FRAME, "base_link",
+                bag.write_odometry(POSE_TOPIC, t, t, frame, "base_link",
                                    float(east[i]), float(north[i]), q)
             bag.write_image(PING_TOPIC, t, t, FRAME_ID, ping_image_fields(row, encoding))
             if progress is not None and (i + 1) % 100 == 0:
@@ -224,8 +236,8 @@ def write_survey(
     for line in survey.lines:
         _write_truth(out / "truth" / f"line_{line.index}.npz", survey, line, bin_truth,
                      overwrite)
-        _write_bag(out / "bags" / f"line_{line.index}", line, survey.options.encoding,
-                   overwrite, progress, line_track(survey, line))
+        write_line_bag(out / "bags" / f"line_{line.index}", line, survey.options.encoding,
+                       line_track(survey, line), overwrite=overwrite, progress=progress)
     counts: dict[str, int] = {}
     if pairs:
         for method, by_name in survey_pairs(survey, progress).items():
