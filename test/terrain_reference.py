@@ -7,16 +7,17 @@ slopes and slant range by linear interpolation between the nodes; lit where its 
 tangent does not exceed that of any nearer point; the valid ground from the first lit point
 past the nadir cut; usable where, from there on, its slant range is not short of the largest
 so far by more than half a sample (first return only, at the sonar's resolution); each usable
-point belongs to the slant sample whose range interval holds its
-range. A sample is corrected at the usable point its centre's range meets (the ray's
-depression for the beam, found by bisection of ``k`` as test/reference.py does, and the
-incidence on the normal ``(-dz/da, -dz/dg, 1)``), and is dropped when its centre meets no
-usable point (a shadow), when it is lit the wrong way or more obliquely than the grazing
-limit (unless the flat floor would be), or when its range interval holds the whole of a gap. A bin is the mean of the corrected samples over its usable points, with the
-points' ground length as weights. Its cover (the fraction of the bin's points that count) and
-how fast the range grows over it let a test compare only the bins that are whole in both and
-well-conditioned (on a face square to the ray a sample's footprint is long, and which of two
-neighbouring samples holds the ground is a matter of a fraction of a sample in range).
+point belongs to the slant sample whose range interval holds its range. A sample is corrected
+at the usable point its centre's range meets (the ray's depression for the beam, found by
+bisection of ``k`` as test/reference.py does, and the incidence on the normal
+``(-dz/da, -dz/dg, 1)``), and is dropped when its centre meets no usable point (a shadow), when
+it is lit the wrong way or more obliquely than the grazing limit (unless the flat floor would
+be), or when its range interval holds the whole of a gap. A bin is the mean of the corrected
+samples over its usable points, with the points' ground length as weights. Its cover (the
+fraction of the bin's points that count) and how fast the range grows over it let a test
+compare only the bins that are whole in both and well-conditioned (on a face square to the ray
+a sample's footprint is long, and which of two neighbouring samples holds the ground is a
+matter of a fraction of a sample in range).
 """
 
 from __future__ import annotations

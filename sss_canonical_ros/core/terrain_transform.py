@@ -62,8 +62,8 @@ from sss_canonical_ros.core.terrain import (
 )
 from sss_canonical_ros.core.transform import ground_grid_for, sides_to_display
 
-__all__ = ["GRAZING_MARGIN", "HOLE_CELLS", "MAX_INCIDENCE_DEG", "SampleGeometry", "TerrainCounts", "TerrainPing",
-           "TerrainTransform"]
+__all__ = ["GRAZING_MARGIN", "HOLE_CELLS", "MAX_INCIDENCE_DEG", "SampleGeometry",
+           "TerrainCounts", "TerrainPing", "TerrainTransform"]
 
 #: Holes in the DEM up to this many cells long are bridged linearly along the profile.
 HOLE_CELLS = 3.0

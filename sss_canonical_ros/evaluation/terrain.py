@@ -13,9 +13,10 @@ Both take plain arrays: canonical rows ``(N, 2m)`` in display order, the grid's
 ``display_offsets`` ``(2m,)`` (m, port negative), and for the placement the pings' world
 positions and headings and a truth ``reflectivity(east, north)``.
 
->>> rows = np.ones((3, 8)); offsets = np.array([-3.5, -2.5, -1.5, -0.5, 0.5, 1.5, 2.5, 3.5])
->>> round(band_evenness(rows, offsets, band=2.0), 6)
-0.0
+>>> offsets = (np.arange(-40, 40) + 0.5) * 0.1               # 4 m a side, 0.1 m bins
+>>> rows = np.ones((20, 80)); rows[:, 60:] = 1.5               # starboard past 2 m: brighter
+>>> round(band_evenness(rows, offsets, band=2.0), 3)           # 4 bands: 1, 1, 1, 1.5
+0.192
 """
 
 from __future__ import annotations
