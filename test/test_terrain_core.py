@@ -230,7 +230,10 @@ def test_rough_terrain_matches_the_brute_force(across, along, amplitude, wavelen
     # the ground (not on a face square to the ray, whose ground falls in one or two long
     # footprints, either of which is right to within a sample).
     whole = (cover == 1.0) & (growth > 0.2)
-    whole[1:-1] &= whole[:-2] & whole[2:]
+    # (Two bins each way: a narrow shadow at a sample's edge is held whole by that sample, or
+    # by the next, as a hair of range decides.)
+    whole[2:-2] &= whole[:-4] & whole[1:-3] & whole[3:-1] & whole[4:]
+    whole[[0, 1, -2, -1]] = False
     # Not the two bins past the nadir cut: the sample straddling it has its centre in the
     # nadir zone, corrected on the first segment extended back here, at the cut there.
     cut = t.geometry(n, altitude, x=0.0, y=0.0, heading_deg=heading).nadir_cut
@@ -249,7 +252,10 @@ def test_rough_terrain_matches_the_brute_force(across, along, amplitude, wavelen
     tame[1:-1] &= change < 0.1
     tame[[0, -1]] = False
     np.testing.assert_allclose(got[tame], want[tame], rtol=3e-3)
-    np.testing.assert_allclose(got[whole], want[whole], rtol=3e-2)
+    # Elsewhere loosely, but not at the grazing limit (80 deg), which a sample's centre and
+    # the brute force's point beside it may fall on either side of.
+    loose = whole & (most < 79.0)
+    np.testing.assert_allclose(got[loose], want[loose], rtol=3e-2)
     # Bins with no usable ground in the brute force, and none next to them: NaN here too.
     empty = (cover == 0.0) & (growth > 0.2)
     empty[1:-1] &= empty[:-2] & empty[2:]

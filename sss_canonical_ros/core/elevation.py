@@ -67,14 +67,17 @@ def bilinear(grid: npt.NDArray[np.floating], col: FloatArray, row: FloatArray) -
     return bilinear_pixels(grid, pixel.reshape(2, -1)).reshape(shape)
 
 
-def bilinear_pixels(grid: npt.NDArray[np.floating], pixel: FloatArray) -> FloatArray:
+def bilinear_pixels(grid: npt.NDArray[np.floating], pixel: FloatArray,
+                    everywhere: bool | None = None) -> FloatArray:
     """:func:`bilinear` of ``(2, P)`` pixel positions (row 0 columns, row 1 rows) -> ``(P,)``;
-    ``pixel`` is used as scratch."""
+    ``pixel`` is used as scratch. ``everywhere``: the caller knows every position is finite
+    and on the grid (True) or not (False); None: look."""
     rows, cols = grid.shape
     top_left = np.array([[cols - 1.0], [rows - 1.0]])
-    lo, hi = pixel.min(axis=1), pixel.max(axis=1)
-    everywhere = bool(lo[0] >= -0.5 and lo[1] >= -0.5 and hi[0] <= cols - 0.5
-                      and hi[1] <= rows - 0.5)  # False with a NaN
+    if everywhere is None:
+        lo, hi = pixel.min(axis=1), pixel.max(axis=1)
+        everywhere = bool(lo[0] >= -0.5 and lo[1] >= -0.5 and hi[0] <= cols - 0.5
+                          and hi[1] <= rows - 0.5)  # False with a NaN
     inside = None
     if not everywhere:  # NaN or far positions must not index the grid
         inside = (pixel >= -0.5).all(axis=0) & (pixel <= top_left + 0.5).all(axis=0)

@@ -42,7 +42,7 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import numpy.typing as npt
@@ -272,6 +272,15 @@ class TracedProfile:
     _envelope: FloatArray  # (2 (K + 2),) searched: reach per side, padded, side 1 shifted
     _table: FloatArray  # (12, 2 (K + 2)) per segment (at its far node): the rows _S .. _RB
     _kind: npt.NDArray[np.int8]  # (2 (K + 2),) what a range ending in the segment meets
+    _ground_rows: FloatArray = field(init=False, repr=False)  # (2 (K + 2), 4): _A2 .. _IA
+    _gap_rows: FloatArray = field(init=False, repr=False)  # (2 (K + 2), 3): _GA .. _RB
+    _sample_rows: FloatArray = field(init=False, repr=False)  # (2 (K + 2), 5): _S, _C, _A ..
+
+    def __post_init__(self) -> None:
+        tab = self._table
+        for name, rows in (("_ground_rows", [_A2, _C2, _SC, _IA]), ("_gap_rows", [_GA, _GB, _RB]),
+                           ("_sample_rows", [_S, _C, _A, _B, _E])):
+            object.__setattr__(self, name, np.ascontiguousarray(tab[rows].T))
 
     def locate(self, ranges: FloatArray, queries: FloatArray | None = None,
                squares: FloatArray | None = None, step: float = 0.0) -> RangeMap:
@@ -294,46 +303,43 @@ class TracedProfile:
         after = np.searchsorted(queries, self._envelope, side="right")
         seg = np.cumsum(np.bincount(after, minlength=2 * nq + 1)[:2 * nq]).reshape(2, nq)
         kind = self._kind.take(seg)
-        tab = self._table
-        # G(r) = (sqrt((1 + s^2) r^2 - c^2) - s c) / (1 + s^2) on the line d = c + s g.
-        ground = tab[_A2].take(seg)
+        # The range falls along the first valid segment on some side: its line, extended
+        # back, would be met again beyond the cut (or its nearest point lies there).
+        precut = kind == PRECUT if self._clamp_precut else None
+        # G(r) = (sqrt((1 + s^2) r^2 - c^2) - s c) / (1 + s^2) on the line d = c + s g. (The
+        # rows are gathered as one block: several times cheaper than one row at a time.)
+        a2, c2, sc, ia = _gather(self._ground_rows, seg)
+        ground = a2
         ground *= squares
-        ground -= tab[_C2].take(seg)
+        ground -= c2
         # A range shorter than the line's nearest point never meets it: the water column.
         np.copyto(kind, WATER, where=ground <= 0.0)
         np.maximum(ground, 0.0, out=ground)
         np.sqrt(ground, out=ground)
-        ground -= tab[_SC].take(seg)
-        ground *= tab[_IA].take(seg)
-        if self._clamp_precut:
-            # The range falls along the first valid segment: its line, extended back, would
-            # be met again beyond the cut.
-            np.minimum(ground, self._cut_ground, out=ground, where=kind == PRECUT)
+        ground -= sc
+        ground *= ia
+        if precut is not None:
+            np.minimum(ground, self._cut_ground, out=ground, where=precut)
         # A gap's ranges, and those beyond the last usable node, hold still (see above).
         if self.has_gaps or float(ranges[-1]) > self._last_reach:
-            far_end = ranges > tab[_RB].take(seg) - step
-            still = np.where(far_end, tab[_GB].take(seg), tab[_GA].take(seg))
-            np.copyto(ground, still, where=(kind == SHADOW) | (kind == BEYOND))
+            near, far, far_range = _gather(self._gap_rows, seg)
+            np.copyto(near, far, where=ranges > far_range - step)
+            np.copyto(ground, near, where=(kind == SHADOW) | (kind == BEYOND))
         return RangeMap(ground=ground, kind=kind, segment=seg)
 
-    def depth_at(self, ground: FloatArray, segment: IntArray) -> FloatArray:
-        """Depth below the sonar (m) at ``ground`` on ``segment`` (:class:`RangeMap`)."""
-        d: FloatArray = self._table[_S].take(segment)
-        d *= ground
-        d += self._table[_C].take(segment)
-        return d
-
-    def incidence_numerator(self, ground: FloatArray, segment: IntArray) -> FloatArray:
-        """``r cos(i)`` at ``ground`` on ``segment``: the depth and the unit normal's components
-        (``1 / N``, ``(dz/dg) / N``), each linear along the segment, give
-        ``d / N + g (dz/dg) / N`` (0 off the terrain: unlit)."""
-        tab = self._table
-        out: FloatArray = tab[_E].take(segment)
-        out *= ground
-        out += tab[_B].take(segment)
-        out *= ground
-        out += tab[_A].take(segment)
-        return out
+    def depth_and_numerator(self, ground: FloatArray, segment: IntArray
+                            ) -> tuple[FloatArray, FloatArray]:
+        """At ``ground`` on ``segment`` (:class:`RangeMap`): the depth below the sonar (m) and
+        ``r cos(i)``, which the depth and the unit normal's components (``1 / N``,
+        ``(dz/dg) / N``), each linear along the segment, give as ``d / N + g (dz/dg) / N``."""
+        s, c, a, b, e = _gather(self._sample_rows, segment)
+        s *= ground
+        s += c
+        e *= ground
+        e += b
+        e *= ground
+        e += a
+        return s, e
 
 
 #: What a slant range meets (:attr:`RangeMap.kind`): the first valid segment's line extended
@@ -349,16 +355,24 @@ _S, _C, _A2, _C2, _SC, _IA, _A, _B, _E, _GA, _GB, _RB = range(12)
 _ROWS = 12
 
 
+def _gather(rows: FloatArray, segment: IntArray) -> FloatArray:
+    """``(R, *segment.shape)`` the ``(S, R)`` table ``rows`` at every ``segment``, each row
+    contiguous."""
+    block = rows.take(segment, axis=0)
+    return np.ascontiguousarray(np.moveaxis(block, -1, 0))
+
+
 @functools.lru_cache(maxsize=8)
 def _node_ground(spacing: float, n1: int) -> FloatArray:
     return spacing * np.arange(n1, dtype=np.float64)
 
 
 def _tables(nodes: FloatArray, profile: BeamPlaneProfile, depth: FloatArray) -> FloatArray:
-    """``(12, 2, K + 1)`` per segment (node ``k - 1`` to ``k``, stored at ``k``; column 0 copies
-    column 1), from the nodes as sampled (before any node moves: a moved node stays on its
-    segment's line); the gap rows are left 0."""
+    """``(12, 2, K + 2)`` per segment (node ``k - 1`` to ``k``, stored at ``k``; column 0 copies
+    column 1; column ``K + 1`` is for the beyond, left 0), from the nodes as sampled (before any
+    node moves: a moved node stays on its segment's line); the gap rows are left 0."""
     across, along = profile.across_slope, profile.along_slope
+    n1 = depth.shape[1]
     values = np.empty((3,) + depth.shape)  # depth, 1 / N, (dz/dg) / N at every node
     values[0] = depth
     np.multiply(across, across, out=values[1])
@@ -367,28 +381,26 @@ def _tables(nodes: FloatArray, profile: BeamPlaneProfile, depth: FloatArray) -> 
     np.sqrt(values[1], out=values[1])
     np.divide(1.0, values[1], out=values[1])
     np.multiply(across, values[1], out=values[2])
+    t = np.zeros((_ROWS, 2, n1 + 1))
     slope = np.empty_like(values)
     np.subtract(values[..., 1:], values[..., :-1], out=slope[..., 1:])
     slope[..., 1:] *= 1.0 / (nodes[1] - nodes[0])
     slope[..., 0] = slope[..., 1]
     at0 = values - slope * nodes  # each line's value at g = 0 (column 0 gets node 0's own)
     at0[..., 0] = at0[..., 1]
-    t = np.zeros((_ROWS,) + depth.shape)
+    view = t[:, :, :n1]
     s, c = slope[0], at0[0]
     u1, u0, w1, w0 = slope[1], at0[1], slope[2], at0[2]
-    t[_S], t[_C] = s, c
-    np.multiply(s, s, out=t[_A2])
-    t[_A2] += 1.0
-    np.multiply(c, c, out=t[_C2])
-    np.multiply(s, c, out=t[_SC])
-    np.divide(1.0, t[_A2], out=t[_IA])
+    view[_S], view[_C] = s, c
+    np.multiply(s, s, out=view[_A2])
+    view[_A2] += 1.0
+    np.multiply(c, c, out=view[_C2])
+    np.multiply(s, c, out=view[_SC])
+    np.divide(1.0, view[_A2], out=view[_IA])
     # (c + s g)(u0 + u1 g) + g (w0 + w1 g) = c u0 + (c u1 + s u0 + w0) g + (s u1 + w1) g^2
-    np.multiply(c, u0, out=t[_A])
-    np.multiply(c, u1, out=t[_B])
-    t[_B] += s * u0
-    t[_B] += w0
-    np.multiply(s, u1, out=t[_E])
-    t[_E] += w1
+    np.multiply(c, u0, out=view[_A])
+    view[_B] = c * u1 + s * u0 + w0
+    view[_E] = s * u1 + w1
     return t
 
 
@@ -492,42 +504,40 @@ def _lookups(ground: FloatArray, slant: FloatArray, reach: FloatArray, usable: B
              post: BoolArray, valid_nodes: IntArray, table: FloatArray, cut: list[int],
              entry_side: IntArray, entry: IntArray,
              ) -> tuple[FloatArray, npt.NDArray[np.int8], FloatArray]:
-    """The searched envelope, the kind of every segment and the completed tables, each padded
-    by one column per side (the beyond) and flattened side after side."""
+    """Complete ``table`` (``(12, 2, K + 2)``, its last column the beyond) and return the
+    searched envelope and the kind of every segment, padded alike; all flattened side after
+    side."""
     n1 = reach.shape[1]
     envelope = np.full((2, n1 + 1), _BEYOND_RANGE)
     # Before the cut node: below every range (so the ranges up to the cut's find the cut node).
-    np.copyto(envelope[:, :n1], reach, where=post)
-    np.copyto(envelope[:, :n1], -1.0, where=~post)
+    np.copyto(envelope[:, :n1], np.where(post, reach, -1.0))
     kinds = np.full((2, n1 + 1), BEYOND, dtype=np.int8)
-    terrain = usable[:, 1:] & usable[:, :-1]
-    terrain[entry_side, entry - 2] = False  # the hidden ground before each re-entry
-    kinds[:, 1:n1] = np.where(terrain, FLOOR, SHADOW)
-    padded = np.zeros((_ROWS, 2, n1 + 1))
-    padded[:, :, :n1] = table
+    kinds[:, 1:n1] = np.where(usable[:, 1:] & usable[:, :-1], FLOOR, SHADOW)
+    kinds[entry_side, entry - 1] = SHADOW  # the hidden ground before each re-entry
     for side in (0, 1):
         k, end = cut[side], int(valid_nodes[side])
         kinds[side, :min(k + 1, end)] = PRECUT
-        envelope[side, end:n1] = _BEYOND_RANGE
-        kinds[side, end:] = BEYOND
+        if end < n1:
+            envelope[side, end:n1] = _BEYOND_RANGE
+            kinds[side, end:] = BEYOND
         if k + 1 < end:
             # Ranges up to the cut's meet the first valid segment's line extended back: exact
             # for the sample whose footprint straddles the cut (its centre may lie before it),
             # short of the cut for the others (their footprints clip to nothing).
-            padded[:, side, k] = padded[:, side, k + 1]
+            table[:, side, k] = table[:, side, k + 1]
         # Beyond the last usable node the ground stays where it ends (finite, unlit).
-        last = np.flatnonzero(usable[side, :end])
-        padded[:, side, end:] = 0.0
-        padded[_GA:_RB, side, end:] = ground[side, last[-1]] if last.size else 0.0
+        usable_nodes = np.flatnonzero(usable[side, :end])
+        table[:, side, end:] = 0.0
+        table[_GA:_RB, side, end:] = ground[side, usable_nodes[-1]] if usable_nodes.size else 0.0
     envelope[1] += SIDE_OFFSET
     if entry.size:
-        _gap_ends(ground, slant, usable, padded, kinds)
+        _gap_ends(ground, slant, usable, table, kinds)
     # A gap's and the beyond's ranges take the rows _GA .. _RB; their quadratic must still
     # meet them (so that they are not taken for the water column).
     held = kinds >= SHADOW
-    padded[_A2][held] = 1.0
-    padded[_C2][held] = 0.0
-    return envelope.reshape(-1), kinds.reshape(-1), padded.reshape(_ROWS, -1)
+    table[_A2][held] = 1.0
+    table[_C2][held] = 0.0
+    return envelope.reshape(-1), kinds.reshape(-1), table.reshape(_ROWS, -1)
 
 
 def _gap_ends(ground: FloatArray, slant: FloatArray, usable: BoolArray, table: FloatArray,

@@ -351,8 +351,8 @@ class TerrainTransform:
             where = traced.locate(*slant.window(0, n_samples),
                                   step=self._config.slant_resolution)
             g, seg, kind = where.ground[:, 1::2], where.segment[:, 1::2], where.kind[:, 1::2]
-            d = traced.depth_at(g, seg)
-            cos_i = traced.incidence_numerator(g, seg) * slant.inv_centres
+            d, cos_i = traced.depth_and_numerator(g, seg)
+            cos_i *= slant.inv_centres
             lit = (cos_i > 0.0) & (kind == FLOOR)
             depression = np.degrees(np.arcsin(np.clip(d * slant.inv_centres, -1.0, 1.0)))
             incidence = np.degrees(np.arccos(np.clip(cos_i, -1.0, 1.0)))
@@ -434,10 +434,11 @@ class TerrainTransform:
         g_lo = np.minimum(traced.nadir_cut, g_max)[:, np.newaxis]
         edges = np.maximum(where.ground[:, 0::2], g_lo)
         np.minimum(edges, g_max, out=edges)
+        # Non-decreasing whatever round-off does at a node (core.resample.Pieces needs it).
+        np.maximum.accumulate(edges, axis=1, out=edges)
         g, seg, kind = where.ground[:, 1::2], where.segment[:, 1::2], where.kind[:, 1::2]
-        d = traced.depth_at(g, seg)
+        d, cos_i = traced.depth_and_numerator(g, seg)
         inv_r = slant.inv_centres[k0:k1]
-        cos_i = traced.incidence_numerator(g, seg)
         cos_i *= inv_r
         factor = self._factor(d, g, inv_r, cos_i, roll)
         # Lit: cos i above the grazing limit's, or if lower, a margin under the flat floor's

@@ -291,11 +291,15 @@ class Bathymetry:
 
     def _lookup(self, pixel: FloatArray) -> FloatArray:
         rows, cols = self.shape
-        finite = np.isfinite(pixel).all(axis=0)
-        if not finite.any():
-            return np.full(pixel.shape[1], np.nan)
-        c_lo, r_lo = pixel[:, finite].min(axis=1)
-        c_hi, r_hi = pixel[:, finite].max(axis=1)
+        lo, hi = pixel.min(axis=1), pixel.max(axis=1)
+        if not (np.isfinite(lo).all() and np.isfinite(hi).all()):  # some point is NaN
+            finite = np.isfinite(pixel).all(axis=0)
+            if not finite.any():
+                return np.full(pixel.shape[1], np.nan)
+            lo, hi = pixel[:, finite].min(axis=1), pixel[:, finite].max(axis=1)
+        c_lo, r_lo = float(lo[0]), float(lo[1])
+        c_hi, r_hi = float(hi[0]), float(hi[1])
+        on_grid = c_lo >= -0.5 and r_lo >= -0.5 and c_hi <= cols - 0.5 and r_hi <= rows - 0.5
         # The cells any of them needs (one more each way for the bilinear), inside the grid.
         r0, c0 = max(0, math.floor(r_lo) - 1), max(0, math.floor(c_lo) - 1)
         r1, c1 = min(rows, math.ceil(r_hi) + 2), min(cols, math.ceil(c_hi) + 2)
@@ -309,7 +313,7 @@ class Bathymetry:
         wr0, wc0 = self._window_box[:2]
         pixel[0] -= wc0
         pixel[1] -= wr0
-        return bilinear_pixels(window, pixel)
+        return bilinear_pixels(window, pixel, True if on_grid else None)
 
     def _window_over(self, r0: int, c0: int, r1: int, c1: int
                      ) -> npt.NDArray[np.float32] | None:
