@@ -77,6 +77,7 @@ bench-all: bench
 	$(PY) benchmarks/bench_node.py
 	$(PY) benchmarks/bench_simulate.py
 	$(PY) benchmarks/bench_beyond_paper.py
+	$(PY) benchmarks/bench_terrain.py
 
 clean:
 	rm -rf out build install log .pytest_cache .ruff_cache
@@ -89,7 +90,8 @@ FIGS := out/figures
 figures: venv
 	rm -rf $(FIGS) && mkdir -p $(FIGS)
 	rm -f $(addprefix $(IMG)/,overview.png xtf_replay.png xtf_raw.png xtf_canonical.png \
-		fig5_scotsman-iver2.png fig5_simulated.png pairs_simulated.png evenness.png altitude_trace.png)
+		fig5_scotsman-iver2.png fig5_simulated.png pairs_simulated.png evenness.png altitude_trace.png \
+		terrain_rays.png terrain_placement.png)
 	$(PY) -m sss_canonical_ros.demo.make --out $(FIGS)/demo --no-node
 	cp $(FIGS)/demo/overview.png $(IMG)/overview.png
 	$(SSS) replay $(XTF) -o $(FIGS)/xtf -q --figure $(IMG)/xtf_replay.png \
@@ -104,4 +106,5 @@ figures: venv
 	$(SSS) figures --pairs $(FIGS)/sim/pairs --pair l0-l2_p00160_sp --methods raw,cos2 \
 		-o $(FIGS) -q
 	mv $(FIGS)/pair_l0-l2_p00160_sp.png $(IMG)/pairs_simulated.png
+	$(PY) benchmarks/study_terrain.py --figures $(IMG) --figures-only
 	@echo "figures: $(IMG)/ rewritten"

@@ -7,7 +7,7 @@ the DEM sampled in the ping's beam plane, every sample traced, the same resampli
 back, the order alternating by round so that the load of a shared machine falls on both
 alike; medians of ``--repeats`` rounds of ``--pings`` pings, in CPU time of this process. The
 DEM is read from a GeoTIFF (io.bathymetry.Bathymetry, its blocks cached, as a replay reads
-it) over three terrains: flat, the issue's line (6 deg across, 0.8 m sand waves of 15 m,
+it) over three terrains: flat, a sand-wave line (6 deg across, 0.8 m sand waves of 15 m,
 crests along the track: shadows on their far faces), and a 15 deg plane. The pings run along
 the DEM at 0.1 m a ping with their own altitudes; 60 m of slant range, 0.05 m bins.
 

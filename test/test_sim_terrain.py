@@ -129,20 +129,20 @@ def test_bad_terrain_options_are_refused():
                                 TerrainOptions(dem_resolution=0.01))
 
 
-# -- measured: the issue's line and the steepest slopes -------------------------------------
+# -- measured: a sand-wave line and the steepest slopes -------------------------------------
 
 
 @pytest.fixture(scope="module")
-def issue_line():
-    """The line of the issue: 6 deg across, 0.8 m sand waves (15 m, crests along the track),
+def sand_wave_line():
+    """The sand-wave line: 6 deg across, 0.8 m sand waves (15 m, crests along the track),
     a textured floor and a uniform one over the same terrain."""
     terrain = TerrainOptions(across_slope_deg=6.0, wave_amplitude=0.8, wave_length=15.0)
     return {refl: simulate_terrain_survey(_options(), terrain.replace(reflectivity=refl))
             for refl in ("textured", "uniform")}
 
 
-def test_on_the_issue_line_every_band_is_placed_at_zero_shift(issue_line):
-    survey = issue_line["textured"]
+def test_on_the_sand_wave_line_every_band_is_placed_at_zero_shift(sand_wave_line):
+    survey = sand_wave_line["textured"]
     rows, grid = _transform(survey, "terrain")
     bands = [b for b in _shifts(survey, rows, grid) if b.correlation > 0.3]
     assert len(bands) >= 10 and {b.side for b in bands} == {"port", "starboard"}
@@ -173,8 +173,8 @@ def test_on_the_issue_line_every_band_is_placed_at_zero_shift(issue_line):
     assert error[("port", 14.0)] < -0.6 and error[("starboard", 14.0)] > 0.4
 
 
-def test_on_the_issue_line_a_uniform_floor_comes_out_even(issue_line):
-    survey = issue_line["uniform"]
+def test_on_the_sand_wave_line_a_uniform_floor_comes_out_even(sand_wave_line):
+    survey = sand_wave_line["uniform"]
     flat_rows, grid = _transform(survey, "flat")
     terrain_rows, _ = _transform(survey, "terrain")
     offsets = grid.display_offsets

@@ -291,6 +291,27 @@ def test_a_mound_casts_a_shadow_that_is_nan_and_counted():
     assert np.isfinite(port[(centres > 5) & (centres < 50)]).all()
 
 
+@pytest.mark.parametrize("law", ["cos2", "adaptive"])
+def test_shadowed_pings_give_the_same_bins_by_mask_or_by_correction(monkeypatch, law):
+    """A ping with a few samples in shadow is resampled over every footprint and its bins'
+    cover corrected (cheaper); with many, over a mask: both give the same bins."""
+    import sss_canonical_ros.core.terrain_transform as module
+
+    cfg = CanonicalConfig(slant_resolution=0.03, ground_resolution=0.05, lambertian_law=law)
+    mounds = lambda x, y: -30.0 + 1.5 * np.exp(-((y + 12.0) ** 2) / 2) + 0.8 * np.sin(y / 2.3)  # noqa: E731
+    dem = _terrain_dem(mounds, cell=0.25)
+    rows = np.random.default_rng(8).integers(100, 4000, (6, 4000)).astype(np.uint16)
+    got = {}
+    for few in (0, 10**9):
+        monkeypatch.setattr(module, "_FEW_LEFT_OUT", few)
+        t = TerrainTransform(cfg, dem)
+        got[few] = np.array([t.ping(r, 8.0 + 0.1 * i, x=0.0, y=0.0, heading_deg=90.0).row
+                             for i, r in enumerate(rows)])
+        assert t.counts.shadow_samples > 6 * 50
+    np.testing.assert_array_equal(np.isnan(got[0]), np.isnan(got[10**9]))
+    np.testing.assert_allclose(got[0], got[10**9], rtol=1e-6)
+
+
 def test_a_wall_facing_the_sonar_is_layover_and_hides_the_ground_behind_it_in_range():
     cfg = CanonicalConfig(slant_resolution=0.02, ground_resolution=0.05, lambertian_law="none",
                           beam_correction=False)

@@ -359,7 +359,7 @@ def _gather(rows: FloatArray, segment: IntArray) -> FloatArray:
     """``(R, *segment.shape)`` the ``(S, R)`` table ``rows`` at every ``segment``, each row
     contiguous."""
     block = rows.take(segment, axis=0)
-    return np.ascontiguousarray(np.moveaxis(block, -1, 0))
+    return np.ascontiguousarray(block.transpose((block.ndim - 1,) + tuple(range(block.ndim - 1))))
 
 
 @functools.lru_cache(maxsize=8)

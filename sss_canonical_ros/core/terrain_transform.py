@@ -48,7 +48,7 @@ from sss_canonical_ros.core.intensity import (
     inverse_lambertian,
     side_depressions,
 )
-from sss_canonical_ros.core.resample import Pieces, bin_means
+from sss_canonical_ros.core.resample import MIN_COVER_FRACTION, Pieces, bin_means
 from sss_canonical_ros.core.terrain import (
     BEYOND,
     FLOOR,
@@ -65,6 +65,9 @@ from sss_canonical_ros.core.transform import ground_grid_for, sides_to_display
 __all__ = ["GRAZING_MARGIN", "HOLE_CELLS", "MAX_INCIDENCE_DEG", "SampleGeometry",
            "TerrainCounts", "TerrainPing", "TerrainTransform"]
 
+# Up to this many samples of a ping with a footprint on the grid left out (shadows), bin means
+# are taken over all and corrected, rather than over a mask (cheaper).
+_FEW_LEFT_OUT = 64
 #: Holes in the DEM up to this many cells long are bridged linearly along the profile.
 HOLE_CELLS = 3.0
 #: Samples lit more obliquely than this from the DEM's normal are a shadow's fringe (deg): their
@@ -407,17 +410,20 @@ class TerrainTransform:
                 ) -> tuple[int, int]:
         """Samples ``[k0, k1)`` that can reach the valid interval of either side."""
         cfg = self._config
-        r_near = float(np.min(traced.cut_range))
+        cut_ranges = traced.cut_range.tolist()
+        r_near = min(cut_ranges)
         if not math.isfinite(r_near):
             return 0, 0
-        far_node = np.minimum(math.ceil(grid.max_ground_range / spacing) + 1,
-                              traced.valid_nodes - 1)
-        sides = np.arange(2)
-        r_far = np.max(np.where(
-            traced.truncated,
-            np.hypot(grid.max_ground_range, traced.depth[sides, traced.valid_nodes - 1]),
-            traced.reach[sides, far_node]))
-        r_far = max(float(r_far), r_near)  # the grid may end before the cut (-inf: no reach)
+        g_max = grid.max_ground_range
+        far = math.ceil(g_max / spacing) + 1
+        r_far = r_near  # the grid may end before the cut
+        for side, (valid, truncated) in enumerate(zip(traced.valid_nodes.tolist(),
+                                                      traced.truncated.tolist(), strict=True)):
+            if truncated:  # beyond the DEM's end: as far as a flat floor there would reach
+                r_side = math.hypot(g_max, float(traced.depth[side, valid - 1]))
+            else:
+                r_side = float(traced.reach[side, min(far, valid - 1)])
+            r_far = max(r_far, r_side)  # (-inf: nothing usable on that side)
         dr, r0 = cfg.slant_resolution, cfg.first_sample_range
         k0 = max(0, math.floor((r_near - r0) / dr) - 1)
         k1 = min(n, math.ceil((r_far - r0) / dr) + 2)
@@ -532,12 +538,37 @@ class TerrainTransform:
         if self._adaptive is not None:
             self._adaptive.normalise_ping(values, s.theta_deg, s.learn)
         pieces = Pieces.cut(s.edges, grid.edges)
-        # Only samples with a footprint on the grid matter: when all of those count, the
-        # cover is the footprints' span (the flat transform's fast path, bin_means).
-        mask: np.ndarray | None = counted[:, np.newaxis]
-        if not (~counted & (s.edges[:, 1:] > s.edges[:, :-1])).any():
+        # Only samples with a footprint on the grid matter. When all of those count, or all
+        # but a few (the shadows), the cover is the footprints' span (the flat transform's
+        # fast path, bin_means), less the few's footprints.
+        left_out = np.nonzero(~counted & (s.edges[:, 1:] > s.edges[:, :-1]))
+        if left_out[0].size > _FEW_LEFT_OUT:
+            means = bin_means(values[:, np.newaxis], pieces, grid.resolution,
+                              counted=counted[:, np.newaxis])
+        else:
             np.copyto(values, 0.0, where=~counted)
-            mask = None
-        means = bin_means(values[:, np.newaxis], pieces, grid.resolution, counted=mask)
+            means = bin_means(values[:, np.newaxis], pieces, grid.resolution)
+            if left_out[0].size:
+                means = _without(means, pieces, s.edges, left_out, grid)
         sides_to_display(means.reshape(1, 2, -1), out=out[np.newaxis])
         return out
+
+
+def _without(means: FloatArray, pieces: Pieces, edges: FloatArray,
+             left_out: tuple[np.ndarray, ...], grid: GroundGrid) -> FloatArray:
+    """``means`` ``(2, 1, m)`` of every footprint (the left-out ones worth 0) -> the means of
+    the counted ones: each bin's cover less its overlap with the footprints ``left_out``
+    (``(sides, samples)`` indices into ``edges``)."""
+    side, j = left_out
+    lo, hi = edges[side, j], edges[side, j + 1]
+    # Each left-out footprint's length below every bin edge, summed per side: a difference
+    # of these is its overlap with a bin.
+    below = np.clip(grid.edges[np.newaxis] - lo[:, np.newaxis], 0.0, (hi - lo)[:, np.newaxis])
+    lost = np.zeros((2, grid.edges.shape[0]))
+    np.add.at(lost, side, below)
+    cover = pieces.cover - np.diff(lost, axis=1)
+    sums = np.nan_to_num(means[:, 0] * pieces.cover)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out: FloatArray = sums / cover
+    out[cover <= MIN_COVER_FRACTION * grid.resolution] = np.nan
+    return out[:, np.newaxis]
