@@ -31,23 +31,33 @@ from reference import k_by_bisection
 from sss_canonical_ros.core.terrain import BeamPlaneProfile
 
 
-def _side(samples, g_nodes, depth, across, along, *, dr, r0, dg, m, law, beam_correction,
-          beam_width_deg, depression_deg, nadir_angle_deg, g_max, step, altitude,
-          max_incidence_deg=80.0):
-    n = samples.shape[0]
+class _Ground(NamedTuple):
+    """The fine points of one side and what the text says of them."""
+
+    g: np.ndarray
+    d: np.ndarray
+    ps: np.ndarray  # across-track slope
+    pa: np.ndarray  # along-track slope
+    r: np.ndarray
+    lit: np.ndarray
+    usable: np.ndarray
+    reach: np.ndarray  # the largest usable range so far
+    start: int  # the first point past the nadir cut
+
+
+def _ground(g_nodes, depth, across, along, *, dr, nadir_angle_deg, step) -> _Ground | None:
+    """Every ``step`` m of ground: lit, past the cut, usable (first return)."""
     valid = np.isfinite(depth)
     end = int(np.argmin(valid)) if not valid.all() else valid.size
     g = np.arange(0.0, g_nodes[end - 1] + 0.5 * step, step)
     d = np.interp(g, g_nodes[:end], depth[:end])
-    ps = np.interp(g, g_nodes[:end], across[:end])
-    pa = np.interp(g, g_nodes[:end], along[:end])
     r = np.hypot(g, d)
     with np.errstate(divide="ignore"):
         t = np.where(g > 0, d / np.where(g > 0, g, 1.0), np.inf)
     lit = t <= np.minimum.accumulate(t)
     past = lit & (g >= d * math.tan(math.radians(nadir_angle_deg)))
     if not past.any():
-        return np.full(m, np.nan), np.zeros(m), np.full(m, np.inf), np.zeros(m), np.zeros(m)
+        return None
     start = int(np.argmax(past))
     after = np.arange(g.size) >= start
     # First return, at the sonar's resolution: a lit point is hidden when its range falls short
@@ -55,62 +65,82 @@ def _side(samples, g_nodes, depth, across, along, *, dr, r0, dg, m, law, beam_co
     most = np.maximum.accumulate(np.where(lit & after, r, -np.inf))
     usable = lit & after
     usable[1:] &= r[1:] >= most[:-1] - 0.5 * dr
-    idx = np.flatnonzero(usable)
     reach = np.maximum.accumulate(np.where(usable, r, -np.inf))
+    return _Ground(g, d, np.interp(g, g_nodes[:end], across[:end]),
+                   np.interp(g, g_nodes[:end], along[:end]), r, lit, usable, reach, start)
 
-    # Every sample, corrected at the usable point its centre's range meets.
-    k = k_by_bisection(beam_width_deg)
+
+def _corrected(samples, p: _Ground, *, dr, r0, law, beam_correction, beam_width_deg,
+               depression_deg, altitude, max_incidence_deg, step):
+    """Every sample corrected at the usable point its centre's range meets: the values, which
+    count, and their incidence (deg)."""
+    n = samples.shape[0]
+    g, d, r = p.g, p.d, p.r
     centre = r0 + (np.arange(n) + 0.5) * dr
-    at = np.minimum(np.searchsorted(reach, centre), g.size - 1)
-    met = (np.searchsorted(reach, centre) < g.size) & usable[at] & (r[at] - centre <= 2 * step)
+    found = np.searchsorted(p.reach, centre)
+    at = np.minimum(found, g.size - 1)
+    met = (found < g.size) & p.usable[at] & (r[at] - centre <= 2 * step)
     gj, dj, rj = g[at], d[at], r[at]
     # Before the cut, the centre's point lies on the first valid ground's line extended back
     # (it matters for the sample whose footprint straddles the cut).
+    start = p.start
     slope = (d[start + 1] - d[start]) / step if start + 1 < g.size else 0.0
     c0 = d[start] - slope * g[start]
     a = 1.0 + slope * slope
     early = at == start
-    met |= early  # its centre before the cut: on the line extended back
+    met |= early
     g_line = (np.sqrt(np.maximum(a * centre**2 - c0 * c0, 0.0)) - slope * c0) / a
     gj = np.where(early, g_line, gj)
     dj = np.where(early, c0 + slope * g_line, dj)
     rj = np.where(early, centre, rj)
-    sin_phi, cos_phi = dj / rj, gj / rj
+    beam = np.ones(n)
     if beam_correction:
         phi0 = math.radians(depression_deg)
-        x = k * (sin_phi * math.cos(phi0) - cos_phi * math.sin(phi0))
+        x = k_by_bisection(beam_width_deg) * (dj / rj * math.cos(phi0) - gj / rj * math.sin(phi0))
         with np.errstate(divide="ignore", invalid="ignore"):
             beam = np.where(x == 0, 1.0, (np.sin(x) / x) ** 4)
-    else:
-        beam = np.ones(n)
-    norm = np.sqrt(1.0 + ps[at] ** 2 + pa[at] ** 2)
-    cos_i = (dj + gj * ps[at]) / (rj * norm)
+    cos_i = (dj + gj * p.ps[at]) / (rj * np.sqrt(1.0 + p.ps[at] ** 2 + p.pa[at] ** 2))
     sin_i = np.sqrt(np.maximum(1.0 - cos_i * cos_i, 0.0))
     with np.errstate(divide="ignore", invalid="ignore"):
         lam = {"none": np.ones(n), "cos": cos_i, "cos2": cos_i * cos_i,
                "cot": cos_i / sin_i}[law]
         corrected = samples / (beam * lam)
     # Lit more obliquely than max_incidence_deg from the normal (or, where the flat floor
-    # would be lit nearly so, than 2 deg past it, in cos): a shadow's fringe.
+    # would be lit nearly so, than 2 deg past it, in cos): a shadow's fringe. (Its point lies
+    # up to a step past the centre's range: the flat floor's own incidence must stay lit.)
     limit = np.minimum(math.cos(math.radians(max_incidence_deg)),
                        altitude / centre - math.sin(math.radians(2.0)))
-    # (Its point lies up to a step past the centre's range: the flat floor's own incidence at
-    # the centre must stay lit.)
     counted = met & (cos_i > 0) & (cos_i >= limit * (1 - 1e-4)) & (beam * lam > 0)
     counted &= np.isfinite(corrected)
     # A sample whose range interval holds a whole gap (between consecutive usable points): a
     # layover gap (its hidden points lit), or a shadow narrower than a sample.
-    for a in np.flatnonzero(np.diff(idx) > 1):
-        near, far = reach[idx[a]], r[idx[a + 1]]
+    idx = np.flatnonzero(p.usable)
+    for i in np.flatnonzero(np.diff(idx) > 1):
+        near, far = p.reach[idx[i]], r[idx[i + 1]]
         j_lo, j_hi = math.floor((near - r0) / dr), math.floor((far - r0) / dr)
-        layover = lit[idx[a] + 1:idx[a + 1]].all()
+        layover = p.lit[idx[i] + 1:idx[i + 1]].all()
         if (layover or j_lo == j_hi) and 0 <= j_lo < n:
             counted[j_lo] = False
+    return corrected, counted, np.degrees(np.arccos(np.clip(cos_i, -1.0, 1.0)))
+
+
+def _side(samples, g_nodes, depth, across, along, *, dr, r0, dg, m, law, beam_correction,
+          beam_width_deg, depression_deg, nadir_angle_deg, g_max, step, altitude,
+          max_incidence_deg=80.0):
+    p = _ground(g_nodes, depth, across, along, dr=dr, nadir_angle_deg=nadir_angle_deg,
+                step=step)
+    if p is None:
+        return np.full(m, np.nan), np.zeros(m), np.full(m, np.inf), np.zeros(m), np.zeros(m)
+    corrected, counted, incidence = _corrected(
+        samples, p, dr=dr, r0=r0, law=law, beam_correction=beam_correction,
+        beam_width_deg=beam_width_deg, depression_deg=depression_deg, altitude=altitude,
+        max_incidence_deg=max_incidence_deg, step=step)
+    n = samples.shape[0]
+    g, r = p.g, p.r
     sample = np.floor((r - r0) / dr).astype(np.intp)
-    keep = usable & (sample >= 0) & (sample < n) & (g <= g_max)
+    keep = p.usable & (sample >= 0) & (sample < n) & (g <= g_max)
     keep[keep] = counted[sample[keep]]
-    cut = g[start]
-    in_grid = (g >= cut) & (g < m * dg)
+    in_grid = (g >= g[p.start]) & (g < m * dg)
     which = np.floor(g / dg).astype(np.intp)
     total = np.bincount(which[in_grid], minlength=m)[:m]
     mine = in_grid & keep
@@ -118,13 +148,11 @@ def _side(samples, g_nodes, depth, across, along, *, dr, r0, dg, m, law, beam_co
     sums = np.bincount(which[mine], weights=corrected[sample[mine]], minlength=m)[:m]
     # How fast the range grows over the ground: near 0 on a face square to the ray, where a
     # sample's footprint is long and which sample holds the ground is ill-conditioned.
-    growth = np.gradient(r, step)
     steep = np.full(m, np.inf)
-    np.minimum.at(steep, which[in_grid], np.abs(growth[in_grid]))
-    # The largest incidence on a bin's counted samples: at grazing incidence a law amplifies
-    # any difference of the normal by 1 / cos(i).
+    np.minimum.at(steep, which[in_grid], np.abs(np.gradient(r, step)[in_grid]))
+    # The incidences of a bin's counted samples: at grazing (and for cot normal) incidence a
+    # law amplifies any difference of the normal.
     grazing, facing = np.zeros(m), np.full(m, 90.0)
-    incidence = np.degrees(np.arccos(np.clip(cos_i, -1.0, 1.0)))
     np.maximum.at(grazing, which[mine], incidence[sample[mine]])
     np.minimum.at(facing, which[mine], incidence[sample[mine]])
     with np.errstate(divide="ignore", invalid="ignore"):

@@ -208,6 +208,18 @@ def test_the_transform_over_a_flat_geotiff_is_the_flat_transform(tmp_path):
             np.testing.assert_array_equal(ping.row, canonicalize(row, 7.5, cfg))
 
 
+def test_a_dem_far_from_the_track_gives_counted_flat_pings(tmp_path):
+    """A DEM of the wrong survey (10 km off): every ping flat, counted outside_dem."""
+    cfg = CanonicalConfig(slant_resolution=0.03, ground_resolution=0.05, lambertian_law="cos2")
+    row = np.random.default_rng(6).integers(0, 9000, 2000).astype(np.uint16)
+    with Bathymetry(_plane_dem(tmp_path), "EPSG:32633") as reader:
+        t = TerrainTransform(cfg, reader)
+        for k in range(4):
+            ping = t.ping(row, 6.0, x=E0 + 10_000.0 + k, y=N0, heading_deg=10.0)
+            np.testing.assert_array_equal(ping.row, canonicalize(row, 6.0, cfg))
+    assert t.counts.as_dict()["flat_outside_dem"] == 4 and t.counts.on_terrain == 0
+
+
 _RSS_PROBE = textwrap.dedent("""
     import json, resource, sys
     import numpy as np

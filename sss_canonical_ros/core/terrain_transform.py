@@ -310,13 +310,8 @@ class TerrainTransform:
         ``roll_deg`` REP 103 (0 or NaN: level).
         """
         row = _one_row(raw)
-        n = row.shape[0] // 2
-        grid = self.grid_for(n)
-        if self._slant is None or self._slant.edges.shape[0] != n + 1:
-            self._slant = _Slant.of(n, self._config)
-        slant = self._slant
-        profile, fallback, z_nadir = self._profile(float(altitude), float(x), float(y),
-                                                   float(heading_deg), float(z), grid)
+        grid, slant, (profile, fallback, z_nadir) = self._prepare(
+            row.shape[0] // 2, altitude, x, y, heading_deg, z)
         if profile is None:
             result = TerrainPing(np.full(grid.width, np.nan, dtype=np.float32), fallback,
                                  float(altitude), z_nadir)
@@ -340,12 +335,8 @@ class TerrainTransform:
         """Every sample's ground range, depth, depression and incidence for a ping of
         ``n_samples`` per side (the arguments of :meth:`ping`); None without a profile (no
         valid altitude for the flat fallback). Nothing is counted; for figures and checks."""
-        grid = self.grid_for(n_samples)
-        if self._slant is None or self._slant.edges.shape[0] != n_samples + 1:
-            self._slant = _Slant.of(n_samples, self._config)
-        slant = self._slant
-        profile, fallback, _ = self._profile(float(altitude), float(x), float(y),
-                                             float(heading_deg), float(z), grid)
+        _, slant, (profile, fallback, _) = self._prepare(n_samples, altitude, x, y,
+                                                          heading_deg, z)
         if profile is None:
             return None
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
@@ -365,6 +356,16 @@ class TerrainTransform:
                               kind.copy(), traced.nadir_cut.copy(), fallback, profile.altitude)
 
     # -- internals -------------------------------------------------------------------------
+
+    def _prepare(self, n: int, altitude: float, x: float, y: float, heading: float, z: float
+                 ) -> tuple[GroundGrid, _Slant, tuple[BeamPlaneProfile | None,
+                                                      TerrainFallback | None, float]]:
+        """The grid, the slant layout of ``n`` samples per side, and the ping's profile."""
+        grid = self.grid_for(n)
+        if self._slant is None or self._slant.edges.shape[0] != n + 1:
+            self._slant = _Slant.of(n, self._config)
+        return grid, self._slant, self._profile(float(altitude), float(x), float(y),
+                                                float(heading), float(z), grid)
 
     def _profile(self, altitude: float, x: float, y: float, heading: float, z: float,
                  grid: GroundGrid) -> tuple[BeamPlaneProfile | None, TerrainFallback | None,

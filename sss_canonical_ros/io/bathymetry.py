@@ -36,6 +36,7 @@ import numpy.typing as npt
 
 from sss_canonical_ros.core.elevation import FloatArray, GridElevation, bilinear_pixels
 from sss_canonical_ros.errors import BathymetryError
+from sss_canonical_ros.io.crs import parse_crs
 
 __all__ = [
     "GDAL_CACHE_MB",
@@ -121,19 +122,6 @@ class _Frame:
             dx, dy = x - cx, y - cy
             return px[0] + jx[0] * dx + jx[1] * dy, py[0] + jy[0] * dx + jy[1] * dy
         return self.to_dem(x, y)
-
-
-def _parse_crs(crs: str) -> Any:
-    """``rasterio.crs.CRS`` of ``crs``, or None for "" or a local frame id (``map``, ``xtf``)."""
-    from rasterio.crs import CRS
-    from rasterio.errors import CRSError
-
-    if not crs:
-        return None
-    try:
-        return CRS.from_user_input(crs)
-    except (CRSError, ValueError):
-        return None
 
 
 def _unit_factor(unit: str | None, path: Path) -> float:
@@ -225,7 +213,7 @@ class Bathymetry:
             return _Frame(inverse, cell, None, [note] if poses_crs else [])
         if poses_crs is None:
             return _Frame(inverse, cell)
-        target = _parse_crs(poses_crs)
+        target = parse_crs(poses_crs)
         if target is None:
             raise BathymetryError(
                 f"{self.path} is in {dem_crs.to_string()} but the poses are in "
@@ -471,7 +459,7 @@ def write_dem_geotiff(path: str | Path, dem: GridElevation, crs: str = "", *,
     rows, cols = dem.shape
     profile = {
         "driver": "GTiff", "dtype": "float32", "count": 1, "nodata": float("nan"),
-        "width": cols, "height": rows, "crs": _parse_crs(crs),
+        "width": cols, "height": rows, "crs": parse_crs(crs),
         "transform": Affine(*dem.transform), "tiled": True, "blockxsize": tile,
         "blockysize": tile, "compress": "deflate", "predictor": 3,
     }

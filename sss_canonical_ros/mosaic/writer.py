@@ -20,25 +20,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from sss_canonical_ros.io.crs import parse_crs
 from sss_canonical_ros.mosaic.grid import MosaicError, RasterGrid
 
 if TYPE_CHECKING:
     from sss_canonical_ros.mosaic.accumulate import MosaicAccumulator
 
 __all__ = ["overview_factors", "parse_crs", "write_accumulated", "write_geotiff"]
-
-
-def parse_crs(crs: str):
-    """``rasterio.crs.CRS`` of ``crs``, or None when it is empty or a local frame id."""
-    from rasterio.crs import CRS
-    from rasterio.errors import CRSError
-
-    if not crs:
-        return None
-    try:
-        return CRS.from_user_input(crs)
-    except (CRSError, ValueError):
-        return None
 
 
 def overview_factors(grid: RasterGrid) -> list[int]:
