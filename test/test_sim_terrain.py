@@ -33,10 +33,11 @@ def _options(**changes) -> SurveyOptions:
     return SurveyOptions(**base)
 
 
-def _transform(survey, model: str, max_ground_range: float = 42.0) -> tuple[np.ndarray, object]:
+def _transform(survey, model: str, max_ground_range: float = 42.0,
+               law: str | None = None) -> tuple[np.ndarray, object]:
     """Every ping of line 0 through the flat or the terrain transform; rows and the grid."""
     line = survey.lines[0]
-    cfg = canonical_config(survey.options).replace(max_ground_range=max_ground_range)
+    cfg = canonical_config(survey.options, law).replace(max_ground_range=max_ground_range)
     if model == "flat":
         t = CanonicalTransform(cfg)
         return t(line.raw, line.altitudes), t.grid
@@ -180,6 +181,11 @@ def test_on_the_sand_wave_line_a_uniform_floor_comes_out_even(sand_wave_line):
     offsets = grid.display_offsets
     assert band_evenness(terrain_rows, offsets) <= 0.06
     assert band_evenness(flat_rows, offsets) > 0.3
+    # The adaptive law, learnt against the terrain's incidence, evens it too; learnt against
+    # the flat model's angles, it cannot (the same flat angle meets every phase of the waves).
+    adaptive, _ = _transform(survey, "terrain", law="adaptive")
+    flat_adaptive, _ = _transform(survey, "flat", law="adaptive")
+    assert band_evenness(adaptive, offsets) <= 0.06 < band_evenness(flat_adaptive, offsets)
 
 
 @pytest.mark.parametrize("across, along", [(15.0, 0.0), (-15.0, 0.0), (0.0, 15.0),
