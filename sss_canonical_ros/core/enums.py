@@ -28,6 +28,8 @@ __all__ = [
     "PoseStatus",
     "PoseType",
     "StrEnum",
+    "TerrainFallback",
+    "VerticalReference",
 ]
 
 
@@ -147,3 +149,21 @@ class DiagnosticLevel(StrEnum):
     OK = "ok"  # every ping of the period got through (or none came)
     WARN = "warn"  # some were skipped
     ERROR = "error"  # pings came and none got through
+
+
+class VerticalReference(StrEnum):
+    """Where the sonar's height comes from over a DEM (parameter ``vertical_reference``,
+    docs/terrain.md)."""
+
+    ALTITUDE = "altitude"  # the DEM under the sonar plus the ping's altitude (no depth sensor)
+    POSE = "pose"  # the pose's z, an elevation in the DEM's vertical datum (m, up positive)
+
+
+class TerrainFallback(StrEnum):
+    """Why a ping got the flat model instead of the DEM's terrain (core/terrain_transform.py)."""
+
+    NO_DEM = "no_dem"  # no DEM was given (or it could not be read)
+    NO_POSE = "no_pose"  # no position or heading: the beam plane cannot be placed
+    OUTSIDE_DEM = "outside_dem"  # the DEM has no elevation under the sonar
+    NO_HEIGHT = "no_height"  # vertical_reference pose without a finite z, or no altitude
+    BELOW_SEAFLOOR = "below_seafloor"  # the sonar is not above the DEM at nadir

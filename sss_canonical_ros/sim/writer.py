@@ -48,7 +48,7 @@ from sss_canonical_ros.files import FileFormat, FileKind, write_whole
 from sss_canonical_ros.io.bags import BagWriter
 from sss_canonical_ros.io.pings import ping_image_fields
 from sss_canonical_ros.render.mono8 import to_mono8, write_png
-from sss_canonical_ros.sim.options import survey_to_world
+from sss_canonical_ros.sim.options import SurveyOptions, survey_to_world
 from sss_canonical_ros.sim.pairs import survey_keypoints, survey_pairs
 from sss_canonical_ros.sim.survey import SimulatedSurvey, SurveyLine, canonical_config
 from sss_canonical_ros.sim.truth import bin_world_positions
@@ -56,10 +56,14 @@ from sss_canonical_ros.sim.truth import bin_world_positions
 __all__ = [
     "ALTITUDE_TOPIC",
     "FRAME_ID",
+    "WORLD_FRAME",
     "check_output_dir",
+    "options_parameters",
     "PING_TOPIC",
     "POSE_TOPIC",
     "survey_parameters",
+    "write_line_bag",
+    "write_text",
     "write_survey",
 ]
 
@@ -82,7 +86,12 @@ CORRESPONDENCES_CSV = FileFormat(FileKind.CSV, ("set", "line1", "line2", "ping",
 
 def survey_parameters(survey: SimulatedSurvey) -> dict[str, ParameterValue]:
     """The node's parameters for this survey's sonar, validated like the node would."""
-    cfg = canonical_config(survey.options)
+    return options_parameters(survey.options)
+
+
+def options_parameters(options: SurveyOptions) -> dict[str, ParameterValue]:
+    """The node's parameters for the sonar of ``options`` (and its poses on /odom)."""
+    cfg = canonical_config(options)
     values: dict[str, object] = {
         name: getattr(cfg, name) for name in cfg.field_names() if name in DEFAULTS}
     values.update(pose_topic=POSE_TOPIC, pose_type="odometry")
@@ -98,7 +107,8 @@ def check_output_dir(out: Path, overwrite: bool) -> None:
                               f"(use --overwrite)")
 
 
-def _write_text(path: Path, text: str, fmt: FileFormat, overwrite: bool) -> None:
+def write_text(path: Path, text: str, fmt: FileFormat, overwrite: bool) -> None:
+    """``text`` into ``path``, written whole (files.write_whole; SimulationError)."""
     write_whole(path, lambda f: f.write(text), fmt, overwrite, text=True, error=SimulationError)
 
 
@@ -129,9 +139,12 @@ def _write_truth(path: Path, survey: SimulatedSurvey, line: SurveyLine, bin_trut
                 TRUTH_NPZ, overwrite, error=SimulationError)
 
 
-def _write_bag(path: Path, line: SurveyLine, encoding: str, overwrite: bool,
-               progress: Callable[[int], None] | None,
-               track: tuple[np.ndarray, np.ndarray, float]) -> None:
+def write_line_bag(path: Path, line: SurveyLine, encoding: str,
+                   track: tuple[np.ndarray, np.ndarray, float], *, overwrite: bool = False,
+                   progress: Callable[[int], None] | None = None,
+                   frame: str = WORLD_FRAME) -> None:
+    """The bag of one line (module docstring): its pings, altitudes and poses along ``track``
+    (``east``, ``north`` per ping, the heading) in ``frame``."""
     stamps = line.stamps_ns
     east, north, heading = track
     roll = line.rolls_deg if line.rolls_deg is not None else np.zeros(len(stamps))
@@ -144,7 +157,7 @@ def _write_bag(path: Path, line: SurveyLine, encoding: str, overwrite: bool,
             bag.write_float32(ALTITUDE_TOPIC, t, float(line.altitudes[i]))
             if i % POSE_EVERY == 0 or i == last:
                 q = tuple(float(v) for v in angles_to_quaternion(heading, roll[i], pitch[i]))
-                bag.write_odometry(POSE_TOPIC, t, t, WORLD_FRAME, "base_link",
+                bag.write_odometry(POSE_TOPIC, t, t, frame, "base_link",
                                    float(east[i]), float(north[i]), q)
             bag.write_image(PING_TOPIC, t, t, FRAME_ID, ping_image_fields(row, encoding))
             if progress is not None and (i + 1) % 100 == 0:
@@ -223,9 +236,9 @@ def write_survey(
     check_output_dir(out, overwrite)
     out.mkdir(parents=True, exist_ok=True)
     params = {NODE_NAME: {"ros__parameters": survey_parameters(survey)}}
-    _write_text(out / "params.yaml", yaml.safe_dump(params, sort_keys=False), PARAMS_YAML,
+    write_text(out / "params.yaml", yaml.safe_dump(params, sort_keys=False), PARAMS_YAML,
                 overwrite)
-    _write_text(out / "survey.yaml", yaml.safe_dump(_survey_metadata(survey), sort_keys=False),
+    write_text(out / "survey.yaml", yaml.safe_dump(_survey_metadata(survey), sort_keys=False),
                 SURVEY_YAML, overwrite)
     write_whole(out / "reflectivity.npy", lambda f: np.save(f, survey.seafloor.reflectivity),
                 REFLECTIVITY_NPY, overwrite, error=SimulationError)
@@ -236,8 +249,8 @@ def write_survey(
     for line in survey.lines:
         _write_truth(out / "truth" / f"line_{line.index}.npz", survey, line, bin_truth,
                      overwrite)
-        _write_bag(out / "bags" / f"line_{line.index}", line, survey.options.encoding,
-                   overwrite, progress, line_track(survey, line))
+        write_line_bag(out / "bags" / f"line_{line.index}", line, survey.options.encoding,
+                       line_track(survey, line), overwrite=overwrite, progress=progress)
     counts: dict[str, int] = {}
     if pairs:
         for method, by_name in survey_pairs(survey, progress).items():
